@@ -1,8 +1,10 @@
 """What the HIL suite runs against: the simulator, the QEMU firmware image, or a real device.
 
 A target gives a device URL and says what it can do beyond the protocol. Only the
-simulator has ground truth, fault injection and power control; the suite's cases that
-need them are skipped elsewhere, with the reason (`requires(...)` in conftest.py).
+simulator has ground truth and fault injection; the simulator and QEMU (the bootloader
+and the application on a file-backed flash: kill QEMU, restart it on the file) can cut
+and restore the power (`Target.power_cycle`). The suite's cases that need what a target
+lacks are skipped there, with the reason (`requires(...)` in conftest.py).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +36,9 @@ CAPABILITIES = {
 # what each kind of target can do beyond the protocol
 TARGET_CAPABILITIES = {
     "sim": frozenset({"truth", "faults", "power", "hand", "physics"}),
-    "qemu": frozenset({"physics"}),  # the sim's plant is linked into the image (an386_plant_sim.c)
+    # the sim's plant is linked into the image (an386_plant_sim.c); power: QEMU killed and
+    # restarted on its flash file, which holds the bootloader's region and the parameter pages
+    "qemu": frozenset({"physics", "power"}),
     "device": frozenset({"physics"}),
 }
 
@@ -45,9 +50,6 @@ WHY_NOT = {
     ("qemu", "faults"): "faults are injected into the simulator's plant and bus, which the QEMU image "
                         "does not expose; the host-silence reaction runs on every target "
                         "(test_silent_host_ramps_the_force_to_zero_within_the_firmware_spec)",
-    ("qemu", "power"): "the application keeps its parameter pages in SSRAM1 (FLASHSTORE of an386.ld / "
-                       "an386_slot.ld), which every new QEMU process starts erased; in the file-backed "
-                       "PSRAM of the bootloader layout a power cycle would be kill + restart on the file",
 }
 
 
@@ -64,6 +66,15 @@ class Target:
     _proc: subprocess.Popen | None = None
     clock: str = "realtime"  # the simulator's: "realtime" (own process) or "virtual" (this one)
     _closers: list = field(default_factory=list)
+    _power_cycle: object | None = None  # callable, for the targets with the "power" capability
+    flash_file: Path | None = None  # QEMU: the board's whole flash (cinegen.flashing.qemu layout)
+
+    def power_cycle(self) -> None:
+        """Cut the supply, restore it: the device boots as at power-on, its flash kept.
+        Returns once the supply is back (the device may still be booting)."""
+        if self._power_cycle is None:
+            raise RuntimeError(f"target {self.name}: {missing_reason(self.name, 'power')}")
+        self._power_cycle()
 
     def close(self) -> None:
         for close in reversed(self._closers):
@@ -90,8 +101,25 @@ def start_sim(seed: int = 1, extra: tuple[str, ...] = ()) -> Target:
         proc.wait(5)
         raise RuntimeError(f"cinegen sim exited with {proc.returncode} before listening")
     info = json.loads(line)
-    return Target("sim", info["serial_socket"], set(TARGET_CAPABILITIES["sim"]),
-                  TruthClient(info["truth"]), proc)
+    target = Target("sim", info["serial_socket"], set(TARGET_CAPABILITIES["sim"]),
+                    TruthClient(info["truth"]), proc)
+    target._power_cycle = lambda: _sim_power_cycle(target.truth)
+    return target
+
+
+def _sim_power_cycle(truth) -> None:
+    """The simulator's supply through its truth channel: off (the device state says so), on."""
+    truth.inject("power_loss")
+    time.sleep(0.2)
+    state = truth.status()["state_name"]
+    if state != "off":
+        raise AssertionError(f"the simulated device is {state!r} 0.2 s after the power loss, not 'off'")
+    truth.inject("power_restore")
+    deadline = time.monotonic() + 3.0
+    while truth.status()["state_name"] not in ("idle", "ready"):
+        if time.monotonic() > deadline:
+            raise AssertionError("the simulated device did not boot within 3 s of the power restore")
+        time.sleep(0.01)
 
 
 _VIRTUAL_NAMES = itertools.count()
@@ -115,17 +143,28 @@ def start_sim_virtual(seed: int = 1) -> Target:
     server.start()
     truth = TruthClient(server.address)
     return Target("sim", url, set(TARGET_CAPABILITIES["sim"]), truth, clock="virtual",
-                  _closers=[holder.close, server.close, truth.close])
+                  _closers=[holder.close, server.close, truth.close],
+                  _power_cycle=lambda: _sim_power_cycle(truth))
 
 
-def qemu_image() -> Path | None:
-    """The plain application image (loaded with -kernel, no bootloader): $CINEGEN_AN386_ELF
-    if set, else the one `make test` builds (build/qemu-an386)."""
-    if os.environ.get("CINEGEN_AN386_ELF"):
-        return Path(os.environ["CINEGEN_AN386_ELF"])
-    p = ROOT / "build" / "qemu-an386" / "firmware" / "ports" / "qemu-an386" / "cinegen_an386.elf"
-    return p if p.exists() else None
+def qemu_build_dir() -> Path:
+    """Where the qemu-an386 images are: $CINEGEN_AN386_BUILD_DIR if set (as for
+    firmware/tests/test_qemu_boot_app.py), else the one `make arm-images` builds."""
+    return Path(os.environ.get("CINEGEN_AN386_BUILD_DIR") or ROOT / "build" / "qemu-an386")
 
+
+def qemu_images() -> tuple[Path, list[Path]] | None:
+    """(the bootloader ELF, [the application linked for slot 0, for slot 1]), or None when
+    they are not built."""
+    build = qemu_build_dir()
+    boot = build / "firmware" / "boot" / "ports" / "qemu-an386" / "boot_an386.elf"
+    app = build / "firmware" / "ports" / "qemu-an386"
+    slots = [app / "cinegen_an386_slot0.elf", app / "cinegen_an386_slot1.elf"]
+    return (boot, slots) if boot.exists() and all(p.exists() for p in slots) else None
+
+
+QEMU_BOARD = 71  # BOOT_AN386_BOARD_ID (firmware/boot/ports/qemu-an386/boot_an386_layout.h)
+QEMU_FACTORY_VERSION = "0.1.0"  # the version the factory programs into slot 0
 
 # Virtual time = instructions x 8 ns (a 125 MHz core), never ahead of the wall clock.
 # Without -icount the emulated timers follow the host clock: whenever QEMU's vCPU thread
@@ -138,32 +177,80 @@ def qemu_image() -> Path | None:
 QEMU_TIMING = ("-icount", "shift=3,align=on")
 
 
-def start_qemu(timing: tuple[str, ...] = QEMU_TIMING) -> Target:
-    """The ARM firmware image in QEMU mps2-an386, its UART on a loopback TCP port
-    (`timing`: the clock options, QEMU_TIMING unless measuring them, see qemu_timing.py)."""
-    image = qemu_image()
-    if shutil.which("qemu-system-arm") is None or image is None:
-        raise RuntimeError("qemu-system-arm or the qemu-an386 image is missing (make test builds it)")
+def start_qemu(timing: tuple[str, ...] = QEMU_TIMING, workdir: str | Path | None = None) -> Target:
+    """What a board runs, in QEMU mps2-an386: the bootloader (boot_an386.elf, -kernel: the
+    write-protected boot sector) on a flash file in `workdir` (a new temporary folder if
+    None) holding the factory image (the application linked for slot 0, version
+    QEMU_FACTORY_VERSION) and the application's parameter pages; its UART on a loopback
+    TCP port. `timing`: the clock options, QEMU_TIMING unless measuring them (see
+    qemu_timing.py). Then the factory parameters (QEMU_FACTORY), once for this file.
+    `Target.power_cycle()` kills QEMU and restarts it on the same file and port;
+    `Target.flash_file` is the file (the board's whole flash)."""
+    from cinegen.flashing import build_image, parse_version
+    from cinegen.flashing import qemu as an386
+
+    images = qemu_images()
+    if shutil.which("qemu-system-arm") is None or images is None:
+        raise RuntimeError("qemu-system-arm or the qemu-an386 bootloader / slot images are missing "
+                           "(make arm-images builds them)")
+    boot_elf, slot_elfs = images
+    own_dir = workdir is None
+    folder = Path(tempfile.mkdtemp(prefix="cinegen-hil-qemu-") if own_dir else workdir)
+    factory = build_image(slot_elfs[0].read_bytes(), parse_version(QEMU_FACTORY_VERSION), QEMU_BOARD)
+    flash = an386.flash_file(folder / "an386.flash", factory=factory)
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    cmd = ["qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none", *timing,
-           "-kernel", str(image), "-serial", f"tcp:127.0.0.1:{port},server=on,wait=off,nodelay=on"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 10
-    while time.monotonic() < deadline:
-        try:
-            socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
-            break
-        except OSError:
-            time.sleep(0.05)
-    target = Target("qemu", f"socket://127.0.0.1:{port}", set(TARGET_CAPABILITIES["qemu"]), None, proc)
+    board = _QemuBoard(an386.qemu_command(boot_elf, flash, port, timing), port)
+    board.start()
+    target = Target("qemu", f"socket://127.0.0.1:{port}", set(TARGET_CAPABILITIES["qemu"]), None,
+                    _power_cycle=board.restart, flash_file=flash)
+    target._closers.append(board.kill)
+    if own_dir:
+        target._closers.insert(0, lambda: shutil.rmtree(folder, ignore_errors=True))
     try:
         _factory_setup(target.url)
     except BaseException:
         target.close()
         raise
     return target
+
+
+class _QemuBoard:
+    """One QEMU process at a time on the flash file; kill() is a power cut (SIGKILL: QEMU
+    writes nothing more, the file keeps what was written)."""
+
+    def __init__(self, cmd: list[str], port: int) -> None:
+        self.cmd, self.port, self.proc = cmd, port, None
+
+    def start(self) -> None:
+        self.proc = subprocess.Popen(self.cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 10
+        while True:  # QEMU listens once it has set the machine up
+            try:
+                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
+                return
+            except OSError:
+                if self.proc.poll() is not None:
+                    raise RuntimeError(f"qemu-system-arm exited with {self.proc.returncode}: "
+                                       f"{self.proc.stderr.read().decode(errors='replace').strip()}")
+                if time.monotonic() > deadline:
+                    self.kill()
+                    raise RuntimeError(f"QEMU did not listen on 127.0.0.1:{self.port} within 10 s")
+                time.sleep(0.05)
+
+    def kill(self) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+        if self.proc is not None:
+            self.proc.wait()
+            self.proc.stderr.close()
+
+    def restart(self) -> None:
+        """Power cycle: cut, then back on the same file and port."""
+        self.kill()
+        self.start()
 
 
 # What the factory writes into a new board before it ships (the simulator's flash starts

@@ -1,11 +1,9 @@
 """Parameters persist across a reset and a power cycle; a refused write changes nothing."""
 
-import time
-
 import pytest
 
 from cinegen.device import DeviceError
-from conftest import wait_for
+from conftest import device_wait, wait_for
 
 requires = pytest.mark.requires
 
@@ -43,15 +41,16 @@ def test_an_out_of_range_write_is_refused_and_changes_nothing(device):
     assert device.read_param(JOY_DEADBAND) == pytest.approx(old, abs=1e-6)
 
 
-@requires("power", "truth")
+@requires("power")
 def test_a_persisted_parameter_survives_a_power_cycle(target, device):
+    """Simulator: its supply through the truth channel (the device seen 'off', then
+    booted). QEMU: QEMU killed and restarted on its flash file, the client reconnecting."""
     new = 0.0321
     device.write_param(JOY_DEADBAND, new)
     device.persist_params()
-    target.truth.inject("power_loss")
-    time.sleep(0.2)
-    assert target.truth.status()["state_name"] == "off"
-    target.truth.inject("power_restore")
-    assert wait_for(lambda: target.truth.status()["state_name"] in ("idle", "ready"), 3.0)
-    assert wait_for(lambda: device.connected, 3.0)
+    device_wait(device, 0.3)  # so that a booted device's clock is surely behind this one
+    t = device.state.device_time
+    target.power_cycle()
+    assert wait_for(lambda: device.connected and device.state.device_time < t
+                    and device.state.state in ("idle", "ready"), 15.0), "the device did not boot again"
     assert device.read_param(JOY_DEADBAND) == pytest.approx(new, abs=1e-6)

@@ -1,8 +1,11 @@
-/* an386_flash.h - the parameter store's flash pages, emulated in SSRAM1 with NOR rules:
+/* an386_flash.h - the parameter store's flash pages, emulated in memory with NOR rules:
  * erase sets a page to 0xFF, programming works on erased 8-byte double-words only (as
  * on the STM32G4, whose PROGERR this mirrors with CG_HAL_EIO). The pages live outside
- * the ELF image, so they survive a warm reset (the firmware's own reset request, the
- * watchdog) but not a restart of QEMU, which is a power cycle with erased flash. */
+ * the ELF image (.flashstore), so they survive a warm reset (the firmware's own reset
+ * request, the watchdog). Where: the plain image (an386.ld) keeps them in SSRAM1, which
+ * every QEMU start erases (a power cycle with erased flash); the images behind the
+ * bootloader (an386_slot.ld) keep them in the file-backed PSRAM after slot 1, which a
+ * QEMU restart on the same file keeps (a power cycle with flash). */
 #ifndef AN386_FLASH_H
 #define AN386_FLASH_H
 

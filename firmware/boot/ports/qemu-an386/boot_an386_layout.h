@@ -9,6 +9,9 @@
  *       + 0x000000  2 log pages of 2 KiB
  *       + 0x001000  slot 0, 256 KiB (128 pages)   application linked by an386_slot0.ld
  *       + 0x041000  slot 1, 256 KiB               application linked by an386_slot1.ld
+ *       + 0x081000  the application's parameter-store pages (FLASHSTORE of
+ *                   an386_slot.ld, 64 KiB): past BOOT_AN386_PAGES, so the bootloader
+ *                   never erases them, and in the file, so they survive a power cycle
  *   0x203FFF00  reset handoff word (top of SSRAM2/3, outside both images' RAM): the
  *               application writes BOOT_AN386_STAY before it resets to ask the
  *               bootloader to stay; the bootloader clears it.
@@ -25,6 +28,7 @@
 #define BOOT_AN386_PAGES (2u + 2u * BOOT_AN386_SLOT_PAGES)
 #define BOOT_AN386_SLOT0 (BOOT_AN386_REGION + 2u * BOOT_AN386_PAGE)
 #define BOOT_AN386_SLOT1 (BOOT_AN386_SLOT0 + BOOT_AN386_SLOT_PAGES * BOOT_AN386_PAGE)
+#define BOOT_AN386_APP_STORE (BOOT_AN386_REGION + BOOT_AN386_PAGES * BOOT_AN386_PAGE)
 #define BOOT_AN386_VECTOR_OFFSET 0x200u
 #define BOOT_AN386_BOARD_ID 0x47u
 #define BOOT_AN386_HANDOFF (*(volatile uint32_t *)0x203FFF00u)
