@@ -68,6 +68,7 @@ class Target:
     _closers: list = field(default_factory=list)
     _power_cycle: object | None = None  # callable, for the targets with the "power" capability
     flash_file: Path | None = None  # QEMU: the board's whole flash (cinegen.flashing.qemu layout)
+    board: object | None = None  # QEMU: its _QemuBoard (proc.kill() cuts the power, restart())
 
     def power_cycle(self) -> None:
         """Cut the supply, restore it: the device boots as at power-on, its flash kept.
@@ -150,7 +151,7 @@ def start_sim_virtual(seed: int = 1) -> Target:
 def qemu_build_dir() -> Path:
     """Where the qemu-an386 images are: $CINEGEN_AN386_BUILD_DIR if set (as for
     firmware/tests/test_qemu_boot_app.py), else the one `make arm-images` builds."""
-    return Path(os.environ.get("CINEGEN_AN386_BUILD_DIR") or ROOT / "build" / "qemu-an386")
+    return Path(os.environ.get("CINEGEN_AN386_BUILD_DIR") or ROOT / "build" / "qemu-an386").resolve()
 
 
 def qemu_images() -> tuple[Path, list[Path]] | None:
@@ -204,7 +205,7 @@ def start_qemu(timing: tuple[str, ...] = QEMU_TIMING, workdir: str | Path | None
     board = _QemuBoard(an386.qemu_command(boot_elf, flash, port, timing), port)
     board.start()
     target = Target("qemu", f"socket://127.0.0.1:{port}", set(TARGET_CAPABILITIES["qemu"]), None,
-                    _power_cycle=board.restart, flash_file=flash)
+                    _power_cycle=board.restart, flash_file=flash, board=board)
     target._closers.append(board.kill)
     if own_dir:
         target._closers.insert(0, lambda: shutil.rmtree(folder, ignore_errors=True))
