@@ -41,12 +41,13 @@ def _target_name(config) -> str:
     return "device" if config.getoption("--device") else "sim"
 
 
-def make_target(config, virtual: bool = False, **sim_kwargs) -> Target:
+def make_target(config, virtual: bool = False, workdir=None, **sim_kwargs) -> Target:
+    """The configured target; QEMU keeps its flash file in `workdir` (a temporary folder if None)."""
     name = _target_name(config)
     if name == "sim":
         return start_sim_virtual(**sim_kwargs) if virtual else start_sim(**sim_kwargs)
     if name == "qemu":
-        return start_qemu()
+        return start_qemu(workdir=workdir)
     url = config.getoption("--device")
     if not url:
         raise pytest.UsageError("--target device needs --device URL")
@@ -65,9 +66,11 @@ def pytest_collection_modifyitems(config, items):
 
 
 @pytest.fixture
-def target(request):
-    """A fresh device for each case: faults latch and parameters persist, so no sharing."""
-    t = make_target(request.config, virtual=request.node.get_closest_marker("virtual_clock") is not None)
+def target(request, tmp_path):
+    """A fresh device for each case: faults latch and parameters persist, so no sharing
+    (QEMU: a new flash file in the case's tmp_path, factory-programmed and set up)."""
+    t = make_target(request.config, virtual=request.node.get_closest_marker("virtual_clock") is not None,
+                    workdir=tmp_path)
     yield t
     t.close()
 
