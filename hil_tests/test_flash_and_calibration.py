@@ -90,6 +90,9 @@ def _running_image(url):
     link = links.open_link(url)
     try:
         s = BootSession(link, timeout=5.0)
+        # just powered: the bootloader first, then the application (`enter` is its command)
+        assert wait_for(lambda: s.device_state(0.3) not in (None, STATE_BOOTLOADER), 10.0), \
+            "the application did not start"
         try:
             s.boot_cmd("enter", value=CONFIRM_KEY)
         except FlashError:
