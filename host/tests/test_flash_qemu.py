@@ -118,3 +118,24 @@ def test_qemu_bootloader_takes_an_image_over_the_uart_verifies_and_jumps(qemu):
     assert s.device_state(1.0) is None
     assert link.stats.dropped_total == dropped + 1
     assert proc.poll() is None
+
+
+SLOT_ELFS = [BUILD / "firmware" / "ports" / "qemu-an386" / f"cinegen_an386_slot{i}.elf" for i in (0, 1)]
+
+
+@pytest.mark.skipif(not all(p.exists() for p in SLOT_ELFS), reason="slot images not built (make arm-images)")
+def test_the_slot_builds_keep_their_parameter_pages_in_the_flash_file_after_both_slots():
+    """Where the linker put `.flashstore` (an386_slot.ld) is where cinegen.flashing.qemu says
+    the parameter pages are: in the file-backed PSRAM, past the bootloader's pages (both
+    slots), inside the 64 KiB it reserves - so a power cycle keeps them and no erase of the
+    bootloader reaches them."""
+    from elftools.elf.elffile import ELFFile
+
+    for elf in SLOT_ELFS:
+        with open(elf, "rb") as f:
+            sec = ELFFile(f).get_section_by_name(".flashstore")
+            addr, size = sec["sh_addr"], sec["sh_size"]
+        assert addr == an386.REGION + an386.APP_STORE_OFFSET, (elf.name, hex(addr))
+        assert an386.APP_STORE_OFFSET >= an386.SLOT_OFFSET[1] + an386.SLOT_SIZE == an386.BOOT_PAGES * PAGE
+        assert 4 * PAGE < size <= an386.APP_STORE_SIZE, size  # four 2 KiB pages + the format word
+        assert an386.APP_STORE_OFFSET + an386.APP_STORE_SIZE <= an386.PSRAM_SIZE
