@@ -203,13 +203,13 @@ def start_qemu(timing: tuple[str, ...] = QEMU_TIMING, workdir: str | Path | None
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     board = _QemuBoard(an386.qemu_command(boot_elf, flash, port, timing), port)
-    board.start()
     target = Target("qemu", f"socket://127.0.0.1:{port}", set(TARGET_CAPABILITIES["qemu"]), None,
                     _power_cycle=board.restart, flash_file=flash, board=board)
-    target._closers.append(board.kill)
     if own_dir:
-        target._closers.insert(0, lambda: shutil.rmtree(folder, ignore_errors=True))
+        target._closers.append(lambda: shutil.rmtree(folder, ignore_errors=True))
+    target._closers.append(board.kill)  # closers run last first: QEMU stops before the rmtree
     try:
+        board.start()
         _factory_setup(target.url)
     except BaseException:
         target.close()
