@@ -548,8 +548,12 @@ class Solver:
         rep = self._report(q_in, qc, taken, hard, task, stationary, r1, r2, sorted(limited), dt, total)
         rep.speed_limited = frozen
         if (self.predict and rep.task_reached and hard <= tol and not frozen and not limited
-                and not self.null_space and rep.sigma_min >= 2.0 * self.damping.epsilon):
-            self._last = (self._signature, qc.copy(), total.copy())  # a clean step: the next may extrapolate it
+                and not self.null_space and rep.sigma_min >= 2.0 * self.damping.epsilon
+                and float(_max(np.abs(total))) > 10.0 * ttol):
+            # a clean step of a moving target: the next may extrapolate it (a step at the
+            # tolerance's scale is a still target: extrapolating it dithered the state
+            # by ±2e-8 rad every tick, each answer inside the tolerance)
+            self._last = (self._signature, qc.copy(), total.copy())
         if (self._cache is not None and self._cache_age >= self.reuse_ticks - 1 and rep.converged
                 and not frozen and not limited and not self.null_space):
             # the cached inverse expires next tick: first half of its refresh now (the

@@ -128,3 +128,31 @@ def test_regular_hard_level_shortcut_is_numpys_pseudo_inverse_and_declines_near_
         assert np.allclose(got.s, np.sort(sig)[::-1], rtol=1e-9) and got.rank == 12
         sig[rng.integers(12)] = 0.5 * damping.epsilon  # one σ below ε: damping is needed
         assert pinv_if_regular((u * sig) @ vt, damping) is None
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_a_target_that_stops_is_held_at_a_fixed_point_not_dithered_by_the_predictor(name):
+    robot, tool = models.urdf_arm(name)
+    m = robot.model
+    if name == "panda":
+        q = 0.5 * (m.lowerPositionLimit + m.upperPositionLimit)
+        q[3] -= 0.5
+    else:  # (the UR5's mid-range pose is its stretched-up singularity)
+        q = np.array([0.3, -1.2, 1.6, -1.0, 1.3, 0.2])
+    d = m.createData()
+    pin.framesForwardKinematics(m, d, q)
+    start = d.oMf[tool].copy()
+    task = LinkTarget("tool", tool, start)
+    solver = Solver(robot, [task])
+    for i in range(1, 201):  # the target moves, then stops where it is
+        task.set_target(_circle(start, 0.03, i))
+        q = solver.step(q, dt=1e-3).q
+    states = []
+    for _ in range(300):
+        rep = solver.step(q, dt=1e-3)
+        states.append(rep.q)
+        q = rep.q
+    assert rep.task_reached
+    # once converged the answer is the state it was given: no joint moves at all
+    last = np.array(states[-50:])
+    assert np.abs(np.diff(last, axis=0)).max() == 0.0, np.abs(np.diff(last, axis=0)).max()
