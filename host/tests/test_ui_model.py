@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
@@ -116,6 +117,40 @@ def test_driven_joint_holds_its_value_while_the_gizmo_pulls():
     assert np.linalg.norm(data.oMf[fid].translation - target.translation) < 1e-6  # the free ones reached it
 
 
+def test_an_idle_loop_stops_solving_and_a_new_target_wakes_it_up_to_reach_the_fk_pose():
+    from cinegen.ui.robot import from_urdf
+    from cinegen.ui.runtime import SETTLE_STEPS, KinematicsLoop
+
+    robot = from_urdf(_ur5_path())
+    loop = KinematicsLoop(robot)
+    loop.set_q(np.array([0.3, -1.2, 1.6, -1.0, 1.3, 0.2]))
+    for _ in range(50):  # no target, nothing driven: the solver soon moves nothing
+        loop.step_once()
+    assert loop.settled
+    steps, q_idle, tick = loop.solver_steps, loop.snapshot().q.copy(), loop.snapshot().tick
+    for _ in range(100):
+        snap = loop.step_once()
+    assert loop.solver_steps == steps  # skipped: no solver call while settled ...
+    assert snap.tick == tick + 100 and np.array_equal(snap.q, q_idle)  # ... but the loop still ticks
+    # a gizmo target (a pose forward kinematics gives) wakes it; it reaches it, then settles again
+    goal = q_idle + np.array([0.1, -0.1, 0.1, 0.05, -0.1, 0.1])
+    data = robot.model.createData()
+    fid = robot.link("wrist_3_link").frame_id
+    pin.framesForwardKinematics(robot.model, data, goal)
+    loop.set_target("wrist_3_link", pin.SE3(data.oMf[fid]))
+    assert not loop.settled
+    for _ in range(3000):
+        snap = loop.step_once()
+    pin.framesForwardKinematics(robot.model, data, snap.q)
+    assert np.linalg.norm(pin.log6(data.oMf[fid].actInv(pin.SE3(loop.tracker.target))).vector) < 1e-6
+    assert loop.settled and loop.solver_steps < steps + 3000
+    assert np.abs(snap.qdot).max() < 1e-3  # the speed spheres shrink to nothing
+    # a driven joint is a command too
+    loop.drive(0, float(snap.q[0]) + 0.05)
+    loop.step_once()
+    assert not loop.settled or SETTLE_STEPS == 0
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.floats(-0.05, 0.05), st.floats(-0.05, 0.05), st.floats(-0.23, -0.12))
 def test_twin_arm_angles_put_every_forearm_at_its_length(x, y, z):
@@ -197,6 +232,33 @@ def test_cli_reports_a_raff_error_in_one_line_and_exits_1(tmp_path, capsys):
     assert len(err) == 1 and "bad.raff:3:" in err[0], err
     assert main(["ui", str(tmp_path / "missing.raff")]) == 1
     assert "no such file" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="needs Linux thread affinity")
+def test_a_paced_loop_given_a_core_runs_its_thread_there_and_leaves_the_caller_alone():
+    from cinegen.pacing import PacedLoop
+
+    cores = sorted(os.sched_getaffinity(0))
+    before, seen = set(os.sched_getaffinity(0)), []
+    loop = PacedLoop(lambda: (seen.append(os.sched_getaffinity(0)), loop._stop.set()), 1e-3, cpu=cores[-1])
+    loop.start()
+    loop._thread.join(5.0)
+    assert seen and seen[0] == {cores[-1]}
+    assert loop.scheduling.endswith(f"on CPU {cores[-1]}")
+    assert os.sched_getaffinity(0) == before  # per thread: the caller keeps its cores
+
+
+def test_the_realtime_options_refuse_a_core_this_process_may_not_use():
+    import argparse
+
+    from cinegen.pacing import DEFAULT_PRIORITY, add_realtime_arguments, realtime_options
+
+    ap = argparse.ArgumentParser()
+    add_realtime_arguments(ap)
+    assert realtime_options(ap.parse_args([])) == (DEFAULT_PRIORITY, None)
+    assert realtime_options(ap.parse_args(["--no-realtime", "--rt-cpu", "0"]))[0] is None
+    with pytest.raises(CinegenError, match="--rt-cpu 4096"):
+        realtime_options(ap.parse_args(["--rt-cpu", "4096"]))
 
 
 # --- the 1 kHz pacing, on a virtual clock (deterministic: no wall-clock timing in tests) ---
@@ -322,5 +384,27 @@ def test_every_robot_of_a_two_robot_world_is_drawn_and_tracks_its_own_gizmo():
         time.sleep(0.2)
         drawn = np.asarray(app.views[second].scene.link_nodes["link5"].position)
         assert np.linalg.norm(drawn - app.state(second)["poses"]["link5"][0]) < 5e-3
+    finally:
+        app.stop()
+
+
+def test_a_position_only_gizmo_offers_no_rotation_rings_and_a_pose_gizmo_does():
+    from pathlib import Path
+
+    from cinegen.ui.app import UiApp, UiOptions
+    from cinegen.ui.browser import free_port
+
+    path = Path(__file__).resolve().parents[2] / "raff" / "examples" / "minidelta.raff"
+    app = UiApp(path, UiOptions(port=free_port(), watch=False)).start()
+    try:
+        view = app.view
+        # a parallel robot's platform follows the gizmo's position by default
+        assert view.loop.tracker.mode == "position" and view.gizmo.disable_rotations
+        view.set_mode("pose")
+        assert view.loop.tracker.mode == "pose" and not view.gizmo.disable_rotations
+        view.set_mode("position")
+        assert view.gizmo.disable_rotations
+        with pytest.raises(ValueError, match="gizmo mode"):
+            view.set_mode("spin")
     finally:
         app.stop()

@@ -22,6 +22,7 @@ import pinocchio as pin
 import viser
 
 from cinegen.errors import CinegenError
+from cinegen.pacing import DEFAULT_PRIORITY
 from cinegen.ui.loop_process import LoopHost, RemoteLoop
 from cinegen.ui.camera import UP, fit_camera, free_fraction
 from cinegen.ui.overlays import ForceOverlay, SingularityMarker, SpeedSpheres
@@ -58,7 +59,9 @@ class UiOptions:
     robot_id: str | None = None
     # SCHED_FIFO priority of the 1 kHz thread (None: normal scheduling); needs CAP_SYS_NICE,
     # without it the loop runs at normal priority (`UiApp.runner_stats()["scheduling"]`)
-    realtime: int | None = 10
+    realtime: int | None = DEFAULT_PRIORITY
+    # the one core the 1 kHz loops run on (None: any); see `cinegen.pacing.realtime_cpu`
+    realtime_cpu: int | None = None
     # run the 1 kHz loops in a process of their own (`loop_process`): no GIL shared with
     # the web server; False keeps them on a thread of this process
     loop_process: bool = True
@@ -77,7 +80,8 @@ class RobotView:
         self._build(robot)
         self.gizmo_scale = self._gizmo_scale()
         self.gizmo = app.server.scene.add_transform_controls(
-            f"{GIZMO}/{self.node}", scale=self.gizmo_scale, depth_test=False, visible=False)
+            f"{GIZMO}/{self.node}", scale=self.gizmo_scale, depth_test=False, visible=False,
+            disable_rotations=self.loop.tracker.mode == "position")
         self.gizmo.on_update(self._on_gizmo)
         self.singular = SingularityMarker(app.server, f"/overlay/{self.node}/singularity")
 
@@ -136,6 +140,13 @@ class RobotView:
         self.gizmo.visible = True
         self.loop.set_target(key, pose)
 
+    def set_mode(self, mode: str) -> None:
+        """What the gizmo link follows ("pose" or "position"). A position-only gizmo shows
+        no rotation rings: a turn of one would move nothing (and a drag aimed at an arrow
+        that lands on a ring would silently do nothing)."""
+        self.loop.set_mode(mode)
+        self.gizmo.disable_rotations = mode == "position"
+
     def _on_gizmo(self, event) -> None:
         if self.selected is None:
             return
@@ -171,8 +182,9 @@ class UiApp:
         self.server.scene.set_up_direction("+z")
         self.server.scene.configure_default_lights(True, cast_shadow=False)  # shadows cost frames
         # one 1 kHz thread steps every robot's loop: one wake-up per period, not one per robot
-        self.runner = PacedLoop(self._tick_robots, 1e-3, "ui-kinematics-1kHz", realtime=self.options.realtime)
-        self.loop_host = LoopHost(1e-3, self.options.realtime) if self.options.loop_process else None
+        rt, cpu = self.options.realtime, self.options.realtime_cpu
+        self.runner = PacedLoop(self._tick_robots, 1e-3, "ui-kinematics-1kHz", realtime=rt, cpu=cpu)
+        self.loop_host = LoopHost(1e-3, rt, cpu=cpu) if self.options.loop_process else None
         self.scene_meter = RateMeter(window=600)
         self.error: str | None = None
         self.overlay_flags = {"speeds": True, "load": True, "singularity": True, "forces": True}

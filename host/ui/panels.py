@@ -57,7 +57,7 @@ class Panels:
             self.mode_dd = gui.add_dropdown("Link follows", ["pose", "position"],
                                             initial_value=app.loop.tracker.mode)
         self.link_dd.on_update(self._on_link)
-        self.mode_dd.on_update(lambda e: _from_user(e) and app.loop.set_mode(self.mode_dd.value))
+        self.mode_dd.on_update(lambda e: _from_user(e) and app.view.set_mode(self.mode_dd.value))
         self.joint_folder = gui.add_folder("Joints")
         self.param_folder = gui.add_folder("Link parameters (Kleinfinger)")
         with gui.add_folder("Overlays"):

@@ -3,7 +3,9 @@
 Runs on its own thread so the solver keeps its rate whatever the browser does; the scene
 thread reads `snapshot()` (a copy taken under the lock) at its own, slower rate.
 Joint load (RNEA torque / effort limit) is computed here too, so the colour the user sees
-is the load at the state the solver just produced.
+is the load at the state the solver just produced. A loop whose solver has stopped moving
+the robot (no new target, nothing driven) *settles*: it skips the solver until the next
+command, so an idle robot costs its 1 kHz loop almost nothing.
 """
 
 from __future__ import annotations
@@ -43,6 +45,13 @@ def joint_load(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray) -
     return tau.copy(), load
 
 
+# a step that moves no joint by more than this (rad or m) moved nothing; after SETTLE_STEPS
+# such steps in a row (the solver's velocity predictor needs a step to see a still target)
+# the loop stops calling the solver until a command changes its inputs
+SETTLED_MOTION = 1e-12
+SETTLE_STEPS = 3
+
+
 class KinematicsLoop:
     """1 kHz tracking loop on a background thread."""
 
@@ -64,6 +73,8 @@ class KinematicsLoop:
         self._q = q
         self._qdot = np.zeros(robot.model.nq)
         self._tick = 0
+        self._still = 0  # solver steps in a row that moved nothing (settled at SETTLE_STEPS)
+        self.solver_steps = 0
         tau, load = joint_load(robot.model, self._data, q, np.zeros(robot.model.nv))
         self._snap = Snapshot(time.monotonic(), q.copy(), self._qdot.copy(), tau, load, StepInfo(), 0)
 
@@ -81,10 +92,17 @@ class KinematicsLoop:
     def set_target(self, link_key: str | None, pose: pin.SE3 | None) -> None:
         with self._lock:
             self.tracker.set_target(link_key, pose)
+            self._still = 0
 
     def drive(self, q_index: int, value: float | None) -> None:
         with self._lock:
             self.tracker.drive(q_index, value)
+            self._still = 0
+
+    @property
+    def settled(self) -> bool:
+        """The solver has stopped moving the robot; it is skipped until the next command."""
+        return self._still >= SETTLE_STEPS and self._playback is None
 
     def set_mode(self, mode: str) -> None:
         """What the gizmo link follows: "pose" or "position"."""
@@ -92,10 +110,12 @@ class KinematicsLoop:
             raise ValueError(f"gizmo mode {mode!r}: expected 'pose' or 'position'")
         with self._lock:
             self.tracker.mode = mode
+            self._still = 0
 
     def set_q(self, q: np.ndarray) -> None:
         with self._lock:
             self._q = np.asarray(q, dtype=float).copy()
+            self._still = 0
 
     def play(self, trajectory: Trajectory) -> None:
         with self._lock:
@@ -131,6 +151,14 @@ class KinematicsLoop:
         with self._lock:
             model = self.robot.model
             now = time.monotonic()
+            if self.settled:
+                # nothing to solve: the same state, its speeds decaying as the filter does
+                self._qdot *= 0.9
+                self._tick += 1
+                snap = self._snap
+                self._snap = Snapshot(now, snap.q, self._qdot.copy(), snap.tau, snap.load, snap.info, self._tick)
+                self.recorder.sample(now, snap.q)
+                return self._snap
             if self._playback is not None:
                 traj, t0 = self._playback
                 q_new, done = traj.sample(now - t0)
@@ -139,7 +167,10 @@ class KinematicsLoop:
                     self._playback = None
             else:
                 q_new, info = self.tracker.step(self._q, dt)
+                self.solver_steps += 1
             v = pin.difference(model, self._q, q_new) / dt
+            moved = float(np.max(np.abs(v))) * dt if v.size else 0.0
+            self._still = self._still + 1 if moved <= SETTLED_MOTION and self._playback is None else 0
             qdot = np.zeros(model.nq)
             for joint in self.robot.joints:
                 qdot[joint.q_index] = v[joint.v_index]
