@@ -2,6 +2,11 @@
 
 A simulated device (the real firmware against the plant, paced to the wall clock), the
 teleoperation loop on the work cell's arm next to its obstacles, and the web interface.
+Processes: `cinegen sim` (the device), the teleop loop with the device client
+(`cinegen.teleop.process`, SCHED_FIFO when allowed), the UI's kinematics loops, and this
+one (the web server): no 1 kHz loop shares an interpreter with the web server. A `sim:`
+URL (a simulator inside this process, e.g. on a virtual clock for tests) keeps the teleop
+loop in this process too.
 In the browser the operator's hand is the gizmo on the device's twin: it pulls the
 simulated handle, the arm follows through device -> mapping -> solver, and the contact
 and singularity forces push the hand back and are drawn. Ctrl-C: forces off, ports
@@ -20,8 +25,13 @@ from pathlib import Path
 import numpy as np
 
 from cinegen.errors import CinegenError
+from cinegen.pacing import DEFAULT_PRIORITY, add_realtime_arguments, realtime_options
 
 log = logging.getLogger(__name__)
+
+# the simulated device's SCHED_FIFO priority: above the host's loops (DEFAULT_PRIORITY), as
+# a real device, its own hardware, never waits for the host's programs
+SIM_PRIORITY = 20
 
 
 def add_arguments(parser) -> None:
@@ -38,13 +48,15 @@ def add_arguments(parser) -> None:
     parser.add_argument("--host", default="127.0.0.1", help="address the web server binds (default this machine only)")
     parser.add_argument("--port", type=int, default=8080, help="web server port (default 8080)")
     parser.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    add_realtime_arguments(parser, "the web interface's 1 kHz kinematics loops")
 
 
 class Demo:
     """The demo's parts, started and stopped together (tests drive it in-process)."""
 
     def __init__(self, robot_file: Path, *, robot_id: str | None = None, settings_file: Path | None = None,
-                 device_url: str = "sim-process", host: str = "127.0.0.1", port: int = 8080):
+                 device_url: str = "sim-process", host: str = "127.0.0.1", port: int = 8080,
+                 realtime: int | None = DEFAULT_PRIORITY, realtime_cpu: int | None = None):
         from cinegen import raff
         from cinegen.teleop.session import TeleopSettings, load_settings
         from cinegen.ui.app import UiApp, UiOptions
@@ -57,35 +69,58 @@ class Demo:
         settings_file = settings_file or robot_file.with_suffix(".teleop.toml")
         self.settings = load_settings(settings_file) if settings_file.exists() else TeleopSettings()
         self.robot_file, self.device_url = robot_file, device_url
-        self.app = UiApp(robot_file, UiOptions(host=host, port=port, robot_id=self.robot_id))
+        self.realtime, self.realtime_cpu = realtime, realtime_cpu
+        self.app = UiApp(robot_file, UiOptions(host=host, port=port, robot_id=self.robot_id, realtime=realtime,
+                                               realtime_cpu=realtime_cpu))
         self.device = self.session = self.bridge = None
         self.sim = None  # the simulator's ground-truth handle, when the device is simulated
         self._sim_proc = None
 
     def start(self) -> "Demo":
-        from cinegen.device import Device
-        from cinegen.teleop.session import TeleopSession
         from cinegen.ui.teleop_bridge import TeleopBridge
 
         try:
-            sys.setswitchinterval(5e-4)  # the 1 kHz loop shares the interpreter with the web server
+            sys.setswitchinterval(5e-4)  # the scene thread shares the interpreter with the web server
             url = self._start_sim_process() if self.device_url == "sim-process" else self.device_url
-            self.device = Device.open(url, handshake_timeout=5.0)
-            if self.sim is None:
-                self.sim = getattr(self.device._link, "device", None)
-            self.session = TeleopSession(self.app.robot.source, self.device, obstacles=self.world.obstacles,
-                                         settings=self.settings)
+            if url.startswith("sim:"):
+                self.session = self._session_here(url)
+            else:
+                from cinegen.teleop.process import TeleopProcess
+
+                self.session = TeleopProcess(self.robot_file, self.robot_id, url, self.settings,
+                                             realtime=self.realtime, cpu=self.realtime_cpu)
             hand = self.sim.set_hand_target if self.sim is not None else None
             self.bridge = TeleopBridge(self.app, self.session, hand=hand)
             self.app.start()
             self.bridge.start()
-            self.device.calibrate()
-            self._settle_handle()
+            if self.device is not None:
+                self.device.calibrate()
+                self._place_hand(self._still_handle())
+            else:
+                self._place_hand(self.session.prepare())
             self.session.start()
         except BaseException:
             self.stop()
             raise
         return self
+
+    def _session_here(self, url: str):
+        """The teleop session in this process, on a simulator in this process."""
+        from cinegen.device import Device
+        from cinegen.teleop.session import TeleopSession
+
+        self.device = Device.open(url, handshake_timeout=5.0)
+        self.sim = getattr(self.device._link, "device", None)
+        return TeleopSession(self.app.robot.source, self.device, obstacles=self.world.obstacles,
+                             settings=self.settings)
+
+    def status(self) -> dict:
+        """The device's state and faults and the client's link statistics, wherever the
+        session runs: {"device_state", "faults", "stats"}."""
+        if self.device is not None:
+            dev = self.device
+            return {"device_state": dev.device_state, "faults": list(dev.faults.names), "stats": dev.stats.summary()}
+        return self.session.status()
 
     def _start_sim_process(self) -> str:
         """`cinegen sim` in its own process (its own interpreter: the device's clock never
@@ -97,6 +132,8 @@ class Demo:
         from cinegen.sim import TruthClient
 
         cmd = [sys.executable, "-m", "cinegen.cli", "sim", "--json", "--no-pty", "--hand", "hold"]
+        if self.realtime is not None:
+            cmd += ["--realtime", str(SIM_PRIORITY)]
         self._sim_proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=dict(os.environ))
         line = self._sim_proc.stdout.readline()
         if not line:
@@ -111,14 +148,17 @@ class Demo:
         tr = self.sim.truth()
         return np.asarray(tr["hand_force"] if isinstance(tr, dict) else tr.hand_force, dtype=float)
 
-    def _settle_handle(self, timeout: float = 3.0) -> None:
-        """Wait until the handle is lifted off its dock and still, then put the hand gizmo
-        where it is: the mapping anchors at the first sample, so nothing jumps."""
+    def _still_handle(self, timeout: float = 3.0) -> np.ndarray:
+        """Where the handle is once lifted off its dock and still."""
         time.sleep(0.3)
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and np.linalg.norm(self.device.state.velocity) > 2e-3:
             time.sleep(0.05)
-        p = self.device.get_position().copy()
+        return self.device.get_position().copy()
+
+    def _place_hand(self, p: np.ndarray) -> None:
+        """Put the hand gizmo (and the simulated hand) where the handle is: the mapping
+        anchors at the first sample, so nothing jumps."""
         if self.sim is not None:
             self.sim.set_hand_target(p)
         self.bridge.hand_position = p.copy()
@@ -128,7 +168,7 @@ class Demo:
     def stop(self) -> None:
         """Forces off first, then the device, then the server. Idempotent."""
         if self.session is not None:
-            self.session.stop()
+            self.session.stop()  # in the teleop process, this also closes its device
         if self.bridge is not None:
             self.bridge.stop()
         if self.device is not None:
@@ -147,8 +187,9 @@ class Demo:
 def run(args) -> int:
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    realtime, cpu = realtime_options(args)
     demo = Demo(args.robot, robot_id=args.robot_id, settings_file=args.settings, device_url=args.device,
-                host=args.host, port=args.port)
+                host=args.host, port=args.port, realtime=realtime, realtime_cpu=cpu)
     try:
         demo.start()
         print(f"cinegen demo: {demo.robot_id} of {args.robot.name} driven by {args.device}", flush=True)

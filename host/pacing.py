@@ -1,9 +1,11 @@
-"""Periodic loops for the host: absolute-deadline pacing (`PacedLoop`) and the
-statistics of a loop's periods, busy time and lateness (`RateMeter`). Used by the web
-interface's 1 kHz kinematics loops and by the teleoperation loop."""
+"""Periodic loops for the host: absolute-deadline pacing (`PacedLoop`), the statistics
+of a loop's periods, busy time and lateness (`RateMeter`), and `settle_heap` for a
+process about to run one. Used by the web interface's 1 kHz kinematics loops and by the
+teleoperation loop."""
 
 from __future__ import annotations
 
+import gc
 import logging
 import os
 import threading
@@ -13,6 +15,59 @@ from collections import deque
 import numpy as np
 
 log = logging.getLogger(__name__)
+
+DEFAULT_PRIORITY = 10  # SCHED_FIFO priority of the host's 1 kHz loops (1..99; the kernel's own threads use 50+)
+
+
+def make_realtime(priority: int | None, cpu: int | None = None, what: str = "this thread") -> str:
+    """SCHED_FIFO `priority` and/or the one core `cpu` for the calling thread; threads it
+    starts afterwards inherit both (Linux). Needs CAP_SYS_NICE (or root) for the priority:
+    without it the thread stays at normal priority and the log says so. Returns what the
+    thread got: "normal" or "SCHED_FIFO <priority>", + " on CPU <n>"."""
+    got = "normal"
+    if cpu is not None and hasattr(os, "sched_setaffinity"):
+        try:
+            os.sched_setaffinity(0, {cpu})  # 0: this thread (Linux affinity is per thread)
+        except (OSError, ValueError) as exc:
+            log.info("%s: cannot run on CPU %s only (%s)", what, cpu, exc)
+            cpu = None
+    if priority is not None and hasattr(os, "sched_setscheduler"):
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # 0: this thread
+            got = f"SCHED_FIFO {priority}"
+        except (OSError, PermissionError) as exc:
+            log.info("%s: no real-time priority (%s); running at normal priority", what, exc)
+    return got + (f" on CPU {cpu}" if cpu is not None else "")
+
+
+def add_realtime_arguments(parser, what: str = "the 1 kHz loops") -> None:
+    """`--no-realtime` and `--rt-cpu N` for a command that runs real-time loops."""
+    parser.add_argument("--no-realtime", action="store_true",
+                        help=f"run {what} at normal priority (default: SCHED_FIFO {DEFAULT_PRIORITY} when the OS allows it)")
+    parser.add_argument("--rt-cpu", type=int, default=None, metavar="N",
+                        help=f"run {what} on core N only (default: any core)")
+
+
+def realtime_options(args) -> tuple[int | None, int | None]:
+    """(SCHED_FIFO priority or None, core or None) from `add_realtime_arguments`'s options."""
+    from cinegen.errors import CinegenError
+
+    cpu = args.rt_cpu
+    if cpu is not None and hasattr(os, "sched_getaffinity") and cpu not in os.sched_getaffinity(0):
+        raise CinegenError(f"--rt-cpu {cpu}: this process may run on cores {sorted(os.sched_getaffinity(0))}")
+    return (None if args.no_realtime else DEFAULT_PRIORITY), cpu
+
+
+def settle_heap() -> None:
+    """Collect now, then freeze what survives (`gc.freeze`): later full collections scan
+    only what the real-time job allocates itself, not the whole heap built before it.
+
+    A full collection holds the interpreter, so every thread of the process waits: in a
+    pytest process late in the suite they took up to 137 ms (docs/architecture.md), longer
+    than the firmware's 50 ms heartbeat timeout. Call it once setup is done, before the
+    loop starts (the collection itself takes that long once, at a harmless moment)."""
+    gc.collect()
+    gc.freeze()
 
 
 class RateMeter:
@@ -72,10 +127,12 @@ class PacedLoop:
 
     def __init__(self, body, period: float = 1e-3, name: str = "paced-loop", max_backlog: float = 0.02,
                  meter: RateMeter | None = None, clock=time.perf_counter, sleep=time.sleep,
-                 realtime: int | None = None):
+                 realtime: int | None = None, cpu: int | None = None):
         self.body, self.period, self.name, self.max_backlog = body, period, name, max_backlog
         self.realtime = realtime  # SCHED_FIFO priority for the loop thread, if the OS allows it
-        self.scheduling = "normal"  # what the thread got: "normal" or "SCHED_FIFO <priority>"
+        self.cpu = cpu  # the one core the loop thread runs on (None: any)
+        self.scheduling = "normal"  # what the thread got: "normal" or "SCHED_FIFO <priority>" (+ " on CPU n")
+        self._fifo = False
         self.meter = meter or RateMeter()
         self.dropped = 0  # ticks given up after stalls longer than max_backlog
         self.clock, self.sleep = clock, sleep  # injectable: the tests run it on a virtual clock
@@ -94,16 +151,11 @@ class PacedLoop:
             self._thread.join(timeout=2.0)
 
     def _raise_priority(self) -> None:
-        """Real-time (SCHED_FIFO) scheduling for this thread: the OS then wakes it on time
-        whatever else the machine runs. Needs CAP_SYS_NICE (or root); without it the loop
-        runs at normal priority and says so."""
-        if self.realtime is None or not hasattr(os, "sched_setscheduler"):
-            return
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime))  # 0: this thread
-            self.scheduling = f"SCHED_FIFO {self.realtime}"
-        except (OSError, PermissionError) as exc:
-            log.info("%s: no real-time priority (%s); running at normal priority", self.name, exc)
+        """Real-time (SCHED_FIFO) scheduling for this thread, if asked: the OS then wakes
+        it on time whatever else the machine runs (see `make_realtime`)."""
+        if self.realtime is not None or self.cpu is not None:
+            self.scheduling = make_realtime(self.realtime, self.cpu, self.name)
+            self._fifo = self.scheduling.startswith("SCHED_FIFO")
 
     def _run(self) -> None:
         self._raise_priority()
@@ -121,7 +173,7 @@ class PacedLoop:
             delay = deadline - clock()
             if delay > 0:
                 self.sleep(delay)
-            elif self.scheduling != "normal":
+            elif self._fifo:
                 # a real-time thread that is behind still yields the core now and then, so
                 # a body slower than the period cannot starve the machine
                 self.sleep(self.period / 10)

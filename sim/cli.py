@@ -37,6 +37,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--truth-port", type=int, default=0, help="TCP port of the ground truth (0 = any)")
     parser.add_argument("--no-pty", action="store_true", help="do not create a pty")
     parser.add_argument("--json", action="store_true", help="print the endpoints as one JSON line")
+    parser.add_argument("--realtime", type=int, default=None, metavar="PRIORITY",
+                        help="run the simulation and its servers SCHED_FIFO PRIORITY (1..99) when the OS "
+                             "allows it: a device never waits for the host's programs (`make demo` uses "
+                             "20, above the host's 1 kHz loops at 10); not with --afap")
 
 
 def _parse_sets(items):
@@ -74,6 +78,14 @@ def run(args) -> int:
         raise SimError(f"--speed {args.speed} outside 0.001 .. 1000")
     if args.duration is not None and not args.duration > 0:
         raise SimError(f"--duration {args.duration} must be > 0")
+    if args.realtime is not None:
+        if not 1 <= args.realtime <= 99:
+            raise SimError(f"--realtime {args.realtime} outside 1 .. 99")
+        if args.afap:
+            raise SimError("--realtime with --afap would hold a core for good: pace the simulation")
+        from cinegen.pacing import make_realtime  # noqa: PLC0415
+
+        make_realtime(args.realtime, what="cinegen sim")  # before any thread starts: they inherit it
 
     from cinegen.sim.can_server import CanServer  # noqa: PLC0415
     from cinegen.sim.device import SimDevice  # noqa: PLC0415

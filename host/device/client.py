@@ -382,6 +382,7 @@ class Device:
         with self._send_lock:
             self._link.send(frame_id, data)
         t = time.perf_counter()
+        self.stats.on_send(t)
         for cb in self.raw_listeners:
             cb(frame_id, data, t, True)
 

@@ -78,6 +78,10 @@ class LinkStatistics:
     reconnects: int = 0
     decode_errors: int = 0
     coalesced: int = 0  # states replaced by a newer one before the listeners ran (late host)
+    # the longest this host went without sending a frame (s) since `clear_send_gap()`: the
+    # firmware drops forces after its heartbeat timeout (50 ms) of silence
+    send_gap_max: float = 0.0
+    _last_send: float | None = field(default=None, repr=False)
     _arrivals: deque = field(default_factory=lambda: deque(maxlen=2000), repr=False)
     _rtts: deque = field(default_factory=lambda: deque(maxlen=2000), repr=False)
     _device_times: deque = field(default_factory=lambda: deque(maxlen=2000), repr=False)
@@ -93,6 +97,15 @@ class LinkStatistics:
         self._arrivals.append(t)
         if device_time is not None:
             self._device_times.append(device_time)
+
+    def on_send(self, t: float) -> None:
+        if self._last_send is not None and t - self._last_send > self.send_gap_max:
+            self.send_gap_max = t - self._last_send
+        self._last_send = t
+
+    def clear_send_gap(self) -> None:
+        """Start measuring the largest send gap afresh (e.g. when a session starts)."""
+        self.send_gap_max, self._last_send = 0.0, None
 
     def on_round_trip(self, seconds: float) -> None:
         self._rtts.append(seconds)
@@ -149,4 +162,5 @@ class LinkStatistics:
             "reconnects": self.reconnects,
             "decode_errors": self.decode_errors,
             "coalesced": self.coalesced,
+            "send_gap_max_s": self.send_gap_max,
         }

@@ -40,7 +40,7 @@ from cinegen.haptics.forces import (ActuatorLoad, JointLimitBarrier, Singularity
 from cinegen.haptics.mapping import DeviceToRobot, MappingSettings
 from cinegen.haptics.passivity import PassivityController
 from cinegen.haptics.predictor import DelayPredictor
-from cinegen.pacing import PacedLoop
+from cinegen.pacing import PacedLoop, RateMeter, settle_heap
 
 log = logging.getLogger(__name__)
 
@@ -265,6 +265,7 @@ class TeleopSession:
         self._snapshot: TeleopSnapshot | None = None
         self._source: Callable[[], HandSample] | None = None
         self._pacer: PacedLoop | None = None  # the loop when no device drives the ticks
+        self.meter = RateMeter(window=20000)  # the device-driven ticks: periods and cost
         self._running = False
         self._ticks = 0
         self._t0 = time.perf_counter()
@@ -554,6 +555,7 @@ class TeleopSession:
         self._source = source
 
     def _on_state(self, state) -> None:
+        t_start = time.perf_counter()
         dev = self.device
         # the wrench the device held over the interval that ended with this state: our
         # own command, identified by the echoed seq (the device's applied_force adds its
@@ -586,6 +588,7 @@ class TeleopSession:
         dev.send_wrench(f, t)
         t_sent = time.perf_counter()
         self._last_send = t_sent
+        self.meter.tick(t_start, t_sent - t_start)
         snap = self._snapshot
         if snap is not None:
             snap.times.encode = t_sent - t_enc
@@ -595,6 +598,7 @@ class TeleopSession:
         if self._running:
             return
         self._running = True
+        settle_heap()  # no full collection of the caller's heap in the middle of the session
         if self.device is not None:
             if enable_forces:
                 self._enable_forces()

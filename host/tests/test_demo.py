@@ -164,37 +164,42 @@ def test_demo_holds_still_then_renders_the_ball_contact_felt_by_the_simulated_ha
     assert np.abs(np.asarray(demo.sim.truth().current)).max() < 0.01
 
 
-def test_make_demo_serves_the_page_holds_the_device_and_stops_both_processes_cleanly():
-    """`make demo` as shipped: `cinegen sim` in its own process, real time."""
+def test_make_demo_serves_the_page_holds_the_device_and_stops_every_process_cleanly(record_property):
+    """`make demo` as shipped: `cinegen sim` in its own process, real time, the teleop loop
+    in a process of its own (no interpreter shared with the web server)."""
     demo = _start_demo("sim-process")
     try:
-        proc, port = demo._sim_proc, demo.app.port
-        timeout = demo.device.read_param(420)  # heartbeat_timeout, s
-        sent = _count_send_gaps(demo)
+        procs = {"sim": demo._sim_proc, "teleop": demo.session._worker.process,
+                 "ui loops": demo.app.loop_host.process}
+        port = demo.app.port
+        timeout = demo.session.read_param(420)  # heartbeat_timeout, s
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10) as page:
             assert page.status == 200
-        assert demo.device.device_state == "forces_enabled", _why(demo, sent)  # start enabled forces
+        assert demo.status()["device_state"] == "forces_enabled", demo.status()  # start enabled forces
         rest = []
         t_end = time.monotonic() + 2.0
         while time.monotonic() < t_end:
             time.sleep(0.05)
-            rest.append((demo.device.device_state, float(np.linalg.norm(demo.session.snapshot().device_force))))
-        if "heartbeat_timeout" in demo.device.faults.names:
+            rest.append((demo.status()["device_state"], float(np.linalg.norm(demo.session.snapshot().device_force))))
+        status = demo.status()
+        gap = status["stats"]["send_gap_max_s"]  # measured by the device client, in the teleop process
+        record_property("largest_host_gap_ms", round(gap * 1e3, 1))  # in the JUnit report
+        if "heartbeat_timeout" in status["faults"]:
             # the firmware dropped the forces: right only if the host really fell silent
-            gap = _largest_gap(sent)
-            assert gap > 0.8 * timeout, f"heartbeat timeout without a host silence: {_why(demo, sent)}"
-            warnings.warn(f"make demo: this host fell silent for {gap * 1e3:.0f} ms (> the {timeout * 1e3:.0f} ms "
-                          f"heartbeat timeout) under the machine's load; the firmware dropped the forces, as specified")
+            assert gap > 0.8 * timeout, f"heartbeat timeout without a host silence: {status}"
+            warnings.warn(f"make demo: the teleop process fell silent for {gap * 1e3:.0f} ms (> the "
+                          f"{timeout * 1e3:.0f} ms heartbeat timeout); the firmware dropped the forces, as specified")
         else:
-            assert {s for s, _ in rest} == {"forces_enabled"}, _why(demo, sent)
+            assert {s for s, _ in rest} == {"forces_enabled"}, status
             assert max(f for _, f in rest) < 0.5, rest
         # Ctrl-C's path: forces off, then the ports; in ground truth no motor current
         demo.session.stop()
+        assert demo.session.final_status["device_state"] != "forces_enabled", demo.session.final_status
         time.sleep(0.3)
-        assert demo.device.device_state != "forces_enabled"
         assert np.abs(np.asarray(demo.sim.truth()["current"])).max() < 0.01
     finally:
         demo.stop()
-    assert proc.poll() is not None, "cinegen sim still running after the demo stopped"
+    for name, proc in procs.items():
+        assert proc.poll() is not None, f"the {name} process still runs after the demo stopped"
     with pytest.raises(OSError):
         socket.create_connection(("127.0.0.1", port), timeout=1.0).close()

@@ -14,10 +14,18 @@ One run, four configurations on the same robot, each with a headless Chromium co
      the schedule whenever a tick is late)
   Cp the same teleop body paced by `runtime.PacedLoop` (absolute deadlines)
   D  B and Cp together (two 1 kHz loops + the scene)
+  Dp D with both real-time threads on the machine's last core (`cpu`)
+  Dn D at normal priority (no real-time thread)
+  E  `make demo` as shipped (`cinegen.demo.Demo`): `cinegen sim` in its own process, the
+     teleop loop on the device's 1 kHz state stream, the UI's loops process (SCHED_FIFO),
+     the hand gizmo moved on a circle through the gizmo's callback; also the largest
+     silence between the host's frames (the firmware drops forces after 50 ms)
+  Ep E with the loops process on the machine's last core
 
 Measured per configuration over a window after a warm-up: the scene loop's rate and
 busy time (server), websocket frames the page received per second (client), the page's
-render rate (requestAnimationFrame), and each 1 kHz loop's achieved rate and step cost.
+render rate (requestAnimationFrame), each 1 kHz loop's achieved rate and step cost, and
+the CPU each part used (server process, loops process, Chromium's processes).
 Writes a Markdown table between the bench markers of docs/ui.md.
 """
 
@@ -76,7 +84,71 @@ def _session(app):
     return session
 
 
+def _chromium_pids() -> list[int]:
+    from cinegen.procstat import command_name, descendants
+
+    return [pid for pid in descendants(os.getpid()) if "chrom" in command_name(pid)]
+
+
+def run_demo(b, config: str, seconds: float, realtime: int | None = None) -> dict:
+    """Configurations E / Ep: the demo's processes, the page connected, the hand moving."""
+    from cinegen import raff
+    from cinegen.demo import Demo
+    from cinegen.procstat import CpuMeter
+    from cinegen.ui.browser import free_port, open_page
+
+    cpu = (os.cpu_count() or 1) - 1 if config == "Ep" else None
+    demo = Demo(raff.example("workcell"), port=free_port(), realtime=realtime, realtime_cpu=cpu)
+    driver = None
+    try:
+        demo.start()
+        session, app = demo.session, demo.app
+        frames = [0]
+        page, _client = open_page(b, app, viewport=VIEWPORT, setup=lambda pg: pg.on(
+            "websocket", lambda ws: ws.on("framereceived", lambda _p: frames.__setitem__(0, frames[0] + 1))))
+        hand0 = demo.bridge.hand_position.copy()
+        driver = _Circle(lambda d: demo.bridge._on_hand(pin.SE3(np.eye(3), hand0 + d)), radius=0.01)
+        driver.start()
+        time.sleep(1.5)
+        app.scene_meter.clear()
+        app.clear_runner_stats()
+        dropped0 = app.runner_stats()["dropped"]
+        pids = {"loops": app.loop_host.process.pid if app.loop_host else None, "sim": demo._sim_proc.pid,
+                "teleop": session._worker.process.pid}
+        meter = CpuMeter({"server": lambda: [os.getpid()], "loops": lambda: [pids["loops"]] if pids["loops"] else [],
+                          "browser": _chromium_pids, "sim": lambda: [pids["sim"]],
+                          "teleop": lambda: [pids["teleop"]]}).start()
+        page.evaluate("() => { window.__n = 0; const f = () => { window.__n++; requestAnimationFrame(f); }; requestAnimationFrame(f); }")
+        f0, t0 = frames[0], time.monotonic()
+        session.clear_stats()
+        faults0 = demo.status()["faults"]
+        time.sleep(seconds)
+        dt = time.monotonic() - t0
+        raf = page.evaluate("() => window.__n") / dt  # (also delivers the page's queued websocket events)
+        out = {"config": config, "scene": app.scene_meter.summary(), "client_hz": (frames[0] - f0) / dt,
+               "raf_hz": raf, "cpu": meter.percent()}
+        stats = app.runner_stats()
+        out["ui_loop"] = {**stats, "dropped": stats["dropped"] - dropped0}
+        out["ui_sched"] = stats["scheduling"]
+        status = demo.status()
+        loop = status["loop"]
+        out["teleop_hz"] = loop["rate_hz"]
+        out["teleop_period_ms"] = (loop["period_p99_ms"], loop["period_max_ms"])
+        out["teleop_tick_us"] = (loop["busy_median_us"], loop["busy_p99_us"])
+        out["teleop_loop"] = None
+        out["teleop_sched"] = status["scheduling"]
+        out["host_gap_ms"] = 1e3 * status["stats"]["send_gap_max_s"]
+        out["faults"] = [f for f in status["faults"] if f not in faults0]
+        out["device_state"] = status["device_state"]
+        return out
+    finally:
+        if driver is not None:
+            driver.stop_evt.set()
+        demo.stop()
+
+
 def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: int | None = None) -> dict:
+    from cinegen.procstat import CpuMeter
     from cinegen.teleop.session import HandSample
     from cinegen.ui.runtime import PacedLoop
 
@@ -85,8 +157,11 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
     from cinegen.ui.teleop_bridge import TeleopBridge
 
     in_process = config == "B0"
-    app_rt = None if config in ("B0", "Bn") else realtime
-    app = UiApp(path, UiOptions(port=free_port(), watch=False, realtime=app_rt, loop_process=not in_process)).start()
+    if config in ("B0", "Bn", "Dn"):
+        realtime = None
+    cpu = (os.cpu_count() or 1) - 1 if config == "Dp" else None
+    app = UiApp(path, UiOptions(port=free_port(), watch=False, realtime=realtime, realtime_cpu=cpu,
+                                loop_process=not in_process)).start()
     session = bridge = paced = None
     drivers: list[_Circle] = []
     try:
@@ -108,15 +183,16 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
             q0 = app.robot.q0.copy()
             drivers.append(_Circle(lambda d: app.feed(TeleopFrame(time.monotonic(), q0 + 0.3 * d[0] + 0.2 * d[1])),
                                    radius=1.0))
-        if config in ("B0", "Bn", "B", "D"):
+        both = config in ("D", "Dp", "Dn")
+        if config in ("B0", "Bn", "B") or both:
             app.select_link(link)
             start = app.scene.link_poses(app.loop.snapshot().q)[link]
             drivers.append(_Circle(lambda d: app.move_gizmo(pin.SE3(start.rotation, start.translation + d)),
                                    radius=0.05 * extent))
-        if config in ("C", "Cp", "D"):
+        if config in ("C", "Cp") or both:
             session = _session(app)
             bridge = TeleopBridge(app, session).start()
-            if config == "D":
+            if both:
                 app.loop.pause(False)  # both 1 kHz loops at once
             hand0 = bridge.hand_position.copy()
             drivers.append(_Circle(lambda d: bridge._on_hand(pin.SE3(np.eye(3), hand0 + d)), radius=0.02))
@@ -124,7 +200,7 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
                 session.start()  # the session's own thread
             else:
                 paced = PacedLoop(lambda: session.tick(HandSample(bridge.hand_position.copy())), 1e-3,
-                                  "bench-teleop-1kHz", realtime=realtime).start()
+                                  "bench-teleop-1kHz", realtime=realtime, cpu=cpu).start()
         for d in drivers:
             d.start()
         time.sleep(1.5)  # warm-up
@@ -134,6 +210,9 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
         if paced is not None:
             paced.meter.clear()
         dropped0 = (app.runner_stats()["dropped"], paced.dropped if paced else 0)
+        loops_pid = app.loop_host.process.pid if app.loop_host is not None else None
+        cpu_meter = CpuMeter({"server": lambda: [os.getpid()], "loops": lambda: [loops_pid] if loops_pid else [],
+                              "browser": _chromium_pids}).start()
         f0, t0 = frames[0], time.monotonic()
         tele0 = session.snapshot() if session else None
         page.evaluate("() => { window.__n = 0; const f = () => { window.__n++; requestAnimationFrame(f); }; requestAnimationFrame(f); }")
@@ -144,8 +223,9 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
         dt = time.monotonic() - t0
         raf = page.evaluate("() => window.__n") / dt
         client_hz = (frames[0] - f0) / dt
-        out = {"config": config, "scene": app.scene_meter.summary(), "client_hz": client_hz, "raf_hz": raf}
-        out["ui_loop"] = app.loop.meter.summary() if config in ("B0", "Bn", "B", "D") else None
+        out = {"config": config, "scene": app.scene_meter.summary(), "client_hz": client_hz, "raf_hz": raf,
+               "cpu": cpu_meter.percent()}
+        out["ui_loop"] = app.loop.meter.summary() if config in ("B0", "Bn", "B") or both else None
         if out["ui_loop"] is not None:
             stats = app.runner_stats()
             out["ui_loop"]["dropped"] = stats["dropped"] - dropped0[0]
@@ -217,7 +297,11 @@ NAMES = {"A": "A scene only (baseline)",
          "B": "B + UI solver 1 kHz, own process, SCHED_FIFO (default)",
          "C": "C + teleop 1 kHz, the session's own thread (pacing baseline)",
          "Cp": "Cp + teleop 1 kHz, PacedLoop thread (SCHED_FIFO) in the server process",
-         "D": "D B and Cp together"}
+         "D": "D B and Cp together",
+         "Dp": "Dp D, both real-time threads on the last core",
+         "Dn": "Dn D at normal priority",
+         "E": "E `make demo` as shipped (work cell; sim process, device-driven teleop)",
+         "Ep": "Ep E, the loops process on the last core"}
 
 
 def _loop_cells(rate_hz: float, m: dict | None, p99: float, pmax: float) -> str:
@@ -226,13 +310,20 @@ def _loop_cells(rate_hz: float, m: dict | None, p99: float, pmax: float) -> str:
     return f"{rate_hz:.1f} | {p99:.2f} / {pmax:.1f} | {late} | {dropped}"
 
 
+def _cpu_cells(cpu: dict) -> str:
+    loops = f"{cpu['loops']:.0f}" if cpu["loops"] else "–"
+    more = f" (+ teleop {cpu['teleop']:.0f}, sim {cpu['sim']:.0f})" if "sim" in cpu else ""
+    return f"{cpu['server']:.0f} / {loops} / {cpu['browser']:.0f}{more}"
+
+
 def table(robot: str, rows: list[dict]) -> str:
     base = next((r for r in rows if r["config"] == "A"), rows[0])["scene"]["rate_hz"]
     out = [f"Robot: `{robot}`", "",
            "| configuration | scene Hz (server) | scene/baseline | scene frame busy median / p99 ms | ws frames/s at the page | page render Hz "
            "| UI solver Hz (mean) | UI period p99 / max ms | UI start late p99 ms | UI dropped | UI step median / p99 µs "
-           "| teleop Hz (mean) | teleop period p99 / max ms | teleop start late p99 ms | teleop dropped | teleop tick median / p99 µs |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "| teleop Hz (mean) | teleop period p99 / max ms | teleop start late p99 ms | teleop dropped | teleop tick median / p99 µs "
+           "| CPU % server / loops process / browser |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         s = r["scene"]
         ui = r.get("ui_loop")
@@ -248,7 +339,7 @@ def table(robot: str, rows: list[dict]) -> str:
         out.append(
             f"| {NAMES[r['config']]} | {s['rate_hz']:.1f} | {s['rate_hz'] / base:.2f} | "
             f"{s['busy_median_us'] / 1e3:.2f} / {s['busy_p99_us'] / 1e3:.2f} | {r['client_hz']:.0f} | {r['raf_hz']:.0f} | "
-            f"{ui_cells} | {tele_cells} |")
+            f"{ui_cells} | {tele_cells} | {_cpu_cells(r['cpu'])} |")
     return "\n".join(out)
 
 
@@ -271,7 +362,7 @@ def main(argv=None) -> int:
     ap.add_argument("--doc", type=Path, default=REPO / "docs" / "ui.md")
     ap.add_argument("--realtime", type=int, default=10,
                     help="SCHED_FIFO priority of the 1 kHz loops, as `cinegen ui` uses by default (-1: normal)")
-    ap.add_argument("--configs", default="A,B0,Bn,B,C,Cp,D", help="which configurations to run (comma-separated)")
+    ap.add_argument("--configs", default="A,B0,Bn,B,C,Cp,D,Dp,Dn,E,Ep", help="which configurations to run (comma-separated)")
     ap.add_argument("--switch-interval", type=float, default=5e-4,
                     help="Python thread switch interval, s (as `cinegen ui` sets it; CPython default 5e-3)")
     args = ap.parse_args(argv)
@@ -284,8 +375,10 @@ def main(argv=None) -> int:
     load = os.getloadavg()[0]
     with browser() as b:
         for config in args.configs.split(","):
-            rows.append(run_config(b, args.robot, args.link, config, args.seconds,
-                                   None if args.realtime < 0 else args.realtime))
+            rt = None if args.realtime < 0 else args.realtime
+            run = run_demo(b, config, args.seconds, rt) if config.startswith("E") else \
+                run_config(b, args.robot, args.link, config, args.seconds, rt)
+            rows.append(run)
             print(rows[-1], flush=True)
     cost = step_costs(args.robot, args.link)
     print(cost, flush=True)
@@ -298,6 +391,10 @@ def main(argv=None) -> int:
             + "\n\nScheduling the loops got: " + "; ".join(
                 f"{r['config']}: " + ", ".join(f"{k.split('_')[0]} {r[k]}" for k in ("ui_sched", "teleop_sched") if k in r)
                 for r in rows if "ui_sched" in r or "teleop_sched" in r) + "."
+            + "".join(f"\n\n{r['config']} (`make demo`, the hand moving on a 1 cm circle): the largest silence "
+                      f"between the host's frames {r['host_gap_ms']:.1f} ms (the firmware's heartbeat timeout is "
+                      f"50 ms), new faults: {', '.join(r['faults']) or 'none'}, device state at the end "
+                      f"{r['device_state']}." for r in rows if "host_gap_ms" in r)
             + "\n\nCapacity: one 1 kHz body run back to back on one thread (no server, no browser), "
             f"2000 ticks along a 2 cm circle: UI tracking step median {cost['ui'][0]:.0f} µs, p99 {cost['ui'][1]:.0f} µs; "
             f"teleop tick (mapping + solver + forces + passivity) median {cost['teleop'][0]:.0f} µs, "

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from cinegen.errors import CinegenError
+from cinegen.pacing import add_realtime_arguments, realtime_options
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -19,8 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--frames", action="store_true", help="show link frames")
     parser.add_argument("--no-watch", action="store_true", help="do not reload when the file changes on disk")
     parser.add_argument("--scene-rate", type=float, default=60.0, help="scene updates per second (default 60)")
-    parser.add_argument("--no-realtime", action="store_true",
-                        help="run the 1 kHz loop at normal priority (default: SCHED_FIFO 10 when the OS allows it)")
+    add_realtime_arguments(parser, "the 1 kHz kinematics loops")
     parser.add_argument("--task-dir", type=Path, default=Path("."), help="where exported tasks are written")
 
 
@@ -38,9 +38,10 @@ def run(args: argparse.Namespace) -> int:
         raise CinegenError(f"--scene-rate {args.scene_rate}: expected > 0")
     if not args.task_dir.is_dir():
         raise CinegenError(f"--task-dir {args.task_dir}: not a directory")
+    realtime, cpu = realtime_options(args)
     options = UiOptions(host=args.host, port=args.port, scene_rate=args.scene_rate, watch=not args.no_watch,
                         show_frames=args.frames, task_dir=args.task_dir, robot_id=args.robot_id,
-                        realtime=None if args.no_realtime else 10)
+                        realtime=realtime, realtime_cpu=cpu)
     try:
         app = UiApp(args.robot, options)
     except OSError as exc:

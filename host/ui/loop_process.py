@@ -7,10 +7,8 @@ itself be waiting for a core (measured in docs/ui.md: 730-960 Hz instead of 1000
 the loops run in a child process whose only busy thread is the paced loop (optionally
 SCHED_FIFO), so nothing in the server can delay a tick.
 
-- `LoopHost` starts the child (`python -m cinegen.ui.loop_process`: a fresh interpreter,
-  no threads forked, and unlike multiprocessing's "spawn" it does not re-run the
-  caller's main script), talks to it over a multiprocessing Connection on a Unix socket
-  with a random authentication key, and owns
+- `LoopHost` starts the child (`python -m cinegen.ui.loop_process`, a `cinegen.worker`:
+  a fresh interpreter spoken to over an authenticated Unix socket), and owns
   one shared-memory block per robot, where the child publishes each tick's state under a
   sequence counter (a seqlock: the reader retries while a write is in progress).
 - `RemoteLoop` is the parent's stand-in for a `runtime.KinematicsLoop`: the same methods
@@ -24,19 +22,15 @@ SCHED_FIFO), so nothing in the server can delay a tick.
 from __future__ import annotations
 
 import logging
-import os
-import secrets
-import subprocess
 import sys
-import tempfile
 import threading
 import time
 from multiprocessing import shared_memory
-from multiprocessing.connection import Client, Listener
 
 import numpy as np
 import pinocchio as pin
 
+from cinegen import worker
 from cinegen.errors import CinegenError
 from cinegen.ui.robot import UiRobot
 from cinegen.ui.runtime import Snapshot
@@ -112,7 +106,7 @@ def _resolve(obj, path: str):
     return obj
 
 
-def _child_main(conn, period: float, realtime: int | None) -> None:
+def _child_main(conn, period: float, realtime: int | None, cpu: int | None = None) -> None:
     from cinegen.ui.runtime import KinematicsLoop, PacedLoop
 
     loops: dict[int, tuple[KinematicsLoop, shared_memory.SharedMemory, np.ndarray]] = {}
@@ -174,7 +168,7 @@ def _child_main(conn, period: float, realtime: int | None) -> None:
             loop.tick()
             _publish(buf, loop.snapshot())
 
-    runner = PacedLoop(body, period, "ui-kinematics-1kHz-process", realtime=realtime)
+    runner = PacedLoop(body, period, "ui-kinematics-1kHz-process", realtime=realtime, cpu=cpu)
     try:
         runner.run_here()
     finally:
@@ -187,42 +181,19 @@ def _child_main(conn, period: float, realtime: int | None) -> None:
 class LoopHost:
     """The child process and the pipe to it; one shared block per robot."""
 
-    def __init__(self, period: float = 1e-3, realtime: int | None = None, timeout: float = 120.0):
-        self._lock = threading.Lock()
-        self.timeout = timeout
+    def __init__(self, period: float = 1e-3, realtime: int | None = None, timeout: float = 120.0,
+                 cpu: int | None = None):
         self._next_key = 0
         self._blocks: dict[int, shared_memory.SharedMemory] = {}
-        key = secrets.token_bytes(32)
-        self._dir = tempfile.mkdtemp(prefix="cinegen-ui-")
-        address = os.path.join(self._dir, "loop.sock")
-        listener = Listener(address, family="AF_UNIX", authkey=key)
-        env = {**os.environ, "CINEGEN_UI_LOOP_KEY": key.hex()}
-        cmd = [sys.executable, "-m", "cinegen.ui.loop_process", address, repr(period), repr(realtime)]
-        self.process = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL)
-        accepted: list = []
-        waiter = threading.Thread(target=lambda: accepted.append(listener.accept()), daemon=True)
-        waiter.start()
-        waiter.join(timeout)
-        listener.close()
-        if not accepted:
-            self.process.kill()
-            raise CinegenError(f"the UI kinematics process did not connect within {timeout:.0f} s")
-        self._conn = accepted[0]
+        self._worker = worker.Worker("cinegen.ui.loop_process", [repr(period), repr(realtime), repr(cpu)],
+                                     "UI kinematics", timeout)
+        self.process = self._worker.process
 
     def is_alive(self) -> bool:
-        return self.process.poll() is None
+        return self._worker.is_alive()
 
     def request(self, *msg):
-        with self._lock:
-            if not self.is_alive():
-                raise CinegenError("the UI kinematics process has stopped")
-            self._conn.send(msg)
-            if not self._conn.poll(self.timeout):
-                raise CinegenError(f"the UI kinematics process did not answer {msg[0]!r} in {self.timeout:.0f} s")
-            status, value = self._conn.recv()
-        if status == "error":
-            raise CinegenError(f"UI kinematics process: {value}")
-        return value
+        return self._worker.request(*msg)
 
     def add(self, robot: UiRobot, q: np.ndarray | None = None) -> tuple[int, np.ndarray]:
         key = self._next_key
@@ -248,21 +219,7 @@ class LoopHost:
         return self.request("runner_clear", None)
 
     def stop(self) -> None:
-        if self.is_alive():
-            try:
-                self.request("stop", None)
-            except (CinegenError, OSError, EOFError):
-                pass
-            try:
-                self.process.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                self.process.terminate()
-                self.process.wait(timeout=5.0)
-        self._conn.close()
-        try:
-            os.rmdir(self._dir)
-        except OSError:
-            pass
+        self._worker.close(("stop", None))
         for shm in self._blocks.values():
             _unlink(shm)
         self._blocks.clear()
@@ -383,13 +340,12 @@ class RemoteLoop:
 
 
 def main(argv=None) -> int:
-    """The child: `python -m cinegen.ui.loop_process SOCKET PERIOD REALTIME`."""
+    """The child: `python -m cinegen.ui.loop_process SOCKET PERIOD REALTIME CPU`."""
     import ast
 
-    address, period, realtime = (argv or sys.argv[1:])[:3]
-    key = bytes.fromhex(os.environ.pop("CINEGEN_UI_LOOP_KEY"))
-    conn = Client(address, family="AF_UNIX", authkey=key)
-    _child_main(conn, float(period), ast.literal_eval(realtime))
+    address, period, realtime, cpu = (argv or sys.argv[1:])[:4]
+    conn = worker.connect(address)
+    _child_main(conn, float(period), ast.literal_eval(realtime), ast.literal_eval(cpu))
     return 0
 
 

@@ -35,7 +35,8 @@ class TeleopBridge:
         self._thread: threading.Thread | None = None
         self.frames = 0
         app.add_hand_gizmo(self._on_hand, pin.SE3(np.eye(3), self.hand_position.copy()))
-        if hand is None and getattr(session, "device", None) is None:
+        if hand is None and getattr(session, "device", None) is None and hasattr(session, "set_source"):
+            # a device-less session in this process: the gizmo is its hand
             from cinegen.teleop.session import HandSample
 
             session.set_source(lambda: HandSample(self.hand_position.copy()))

@@ -1,0 +1,172 @@
+"""The teleop loop in a process of its own, next to a web interface.
+
+In the web server's process the 1 kHz loop shares one interpreter lock with viser (its
+scene thread, websocket serialisation, callbacks) and, on a small machine, the cores
+with a browser: measured with `make demo` on 2 cores, a headless page connected and the
+hand moving, the loop ran at ~230-490 Hz and the host fell silent for 130-850 ms, so the
+firmware dropped the forces (docs/ui.md, bench-ui rows E). Here the device client and the
+session run in a child whose threads do nothing else, SCHED_FIFO when the OS allows it
+(the threads the device client starts inherit it), and the web process only asks for a
+snapshot at its frame rate.
+
+    teleop = TeleopProcess("cell.raff", "arm", "socket://127.0.0.1:5000", settings)
+    teleop.prepare()            # calibrate, wait for a still handle: its position
+    teleop.start()              # forces on, the loop runs in the child
+    teleop.snapshot()           # TeleopSnapshot, as TeleopSession.snapshot()
+    teleop.status()             # device state, faults, link statistics (largest send gap)
+    teleop.stop()               # forces off, device closed, child gone
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+
+import numpy as np
+
+from cinegen import worker
+from cinegen.errors import CinegenError
+from cinegen.pacing import DEFAULT_PRIORITY, make_realtime
+
+log = logging.getLogger(__name__)
+
+
+class TeleopProcess:
+    """Parent side: the child's TeleopSession, by request (a `TeleopSession`-like surface
+    for what a UI needs: snapshot, stop)."""
+
+    device = None  # no Device in this process (the bridge asks this)
+
+    def __init__(self, robot_file, robot_id: str, device_url: str, settings=None,
+                 realtime: int | None = DEFAULT_PRIORITY, cpu: int | None = None, timeout: float = 60.0):
+        self._worker = worker.Worker("cinegen.teleop.process", [], "teleop", timeout)
+        self._worker.request("open", str(robot_file), robot_id, device_url, settings, realtime, cpu)
+        self.final_status: dict | None = None
+
+    def prepare(self, settle_timeout: float = 3.0) -> np.ndarray:
+        """Calibrate the device (its homing), wait until the handle is still: its position."""
+        return np.asarray(self._worker.request("prepare", settle_timeout), float)
+
+    def start(self) -> None:
+        self._worker.request("start")
+
+    def snapshot(self):
+        """The session's latest TeleopSnapshot; None once stopped."""
+        if self.final_status is not None or not self._worker.is_alive():
+            return None
+        try:
+            return self._worker.request("snapshot")
+        except CinegenError:
+            if self._worker.is_alive() and self.final_status is None:
+                raise
+            return None  # stopped meanwhile
+
+    def status(self) -> dict:
+        """{"device_state", "faults", "stats" (the client's link statistics), "loop" (the
+        session's tick meter: `RateMeter.summary()`), "scheduling"}."""
+        return self._worker.request("status")
+
+    def clear_stats(self) -> None:
+        """Start a new window of the tick meter and of the largest send gap."""
+        self._worker.request("clear_stats")
+
+    def read_param(self, pid: int, vtype: str = "f32"):
+        return self._worker.request("read_param", pid, vtype)
+
+    def stop(self) -> None:
+        """Forces off, then the device closed; the child's last status is kept. Idempotent."""
+        if self._worker.is_alive():
+            try:
+                self.final_status = self._worker.request("stop", timeout=10.0) or {}
+            except Exception as exc:  # noqa: BLE001  (a dead child: the firmware's timeout holds)
+                log.warning("teleop process: %s", exc)
+                self.final_status = {}
+        self._worker.close()
+
+
+# --- the child -------------------------------------------------------------------------------
+class _Child:
+    def __init__(self):
+        self.device = self.session = None
+        self.scheduling = "normal"
+
+    def handle(self, msg):
+        op, args = msg[0], msg[1:]
+        if op == "open":
+            return self.open(*args)
+        if op == "prepare":
+            return self.prepare(*args)
+        if op == "start":
+            self.session.start()
+            self.device.stats.clear_send_gap()  # from here on a silence would drop the forces
+            return True
+        if op == "snapshot":
+            return self.session.snapshot()
+        if op == "status":
+            return self.status()
+        if op == "clear_stats":
+            self.session.meter.clear()
+            self.device.stats.clear_send_gap()
+            return True
+        if op == "read_param":
+            return self.device.read_param(*args)
+        if op == "stop":
+            return worker.last(self.stop())
+        raise ValueError(f"unknown request {op!r}")
+
+    def open(self, robot_file, robot_id, url, settings, realtime, cpu):
+        from cinegen import raff
+        from cinegen.device import Device
+        from cinegen.teleop.session import TeleopSession, TeleopSettings
+
+        self.scheduling = make_realtime(realtime, cpu, "teleop")  # first: the client's threads inherit it
+        world = raff.load(robot_file)
+        self.device = Device.open(url, handshake_timeout=5.0)
+        self.session = TeleopSession(world.robots[robot_id], self.device, obstacles=world.obstacles,
+                                     settings=settings or TeleopSettings())
+        return True
+
+    def prepare(self, timeout: float):
+        """Homing, then the handle lifted off its dock and still: where it is."""
+        dev = self.device
+        dev.calibrate()
+        time.sleep(0.3)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and np.linalg.norm(dev.state.velocity) > 2e-3:
+            time.sleep(0.05)
+        return dev.get_position().copy()
+
+    def status(self) -> dict:
+        dev = self.device
+        loop = self.session.meter.summary() if self.session is not None else None
+        return {"device_state": dev.device_state, "faults": list(dev.faults.names),
+                "stats": dev.stats.summary(), "loop": loop, "scheduling": self.scheduling}
+
+    def stop(self) -> dict:
+        if self.session is not None:
+            self.session.stop()  # forces off
+        status = None
+        if self.device is not None:
+            time.sleep(0.05)  # the device's answer to forces-off arrives in its next state
+            status = self.status()
+            self.device.close()
+        self.session = self.device = None
+        return status
+
+
+def main(argv=None) -> int:
+    """The child: `python -m cinegen.teleop.process SOCKET`."""
+    argv = sys.argv[1:] if argv is None else argv
+    conn = worker.connect(argv[0])
+    child = _Child()
+    try:
+        worker.serve(conn, child.handle)
+    finally:
+        child.stop()  # the parent is gone (or asked): forces off, device closed
+        conn.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,138 @@
+"""A helper process of ours, spoken to over an authenticated Unix socket.
+
+The host's 1 kHz loops (the UI's kinematics loops, the teleop loop) each run in one, so
+that none shares an interpreter lock with the web server. The parent starts the child
+as `python -m MODULE SOCKET ARGS...` (a fresh interpreter: nothing forked mid-thread,
+and unlike multiprocessing's "spawn" the caller's main script is not run again); the
+child connects back with the random key it finds in its environment.
+
+    parent:  worker = Worker("cinegen.ui.loop_process", ["1e-3"])
+             worker.request("op", ...)        # -> the child's answer, or CinegenError
+    child:   conn = worker.connect(sys.argv[1])
+             ... conn.recv() / conn.send(("ok", value)) or (("error", text)) ...
+
+The child runs in a session of its own: Ctrl-C at the terminal reaches the parent only,
+which stops its children in order (forces off before the device is closed). A child
+whose parent is gone sees the socket close and stops by itself.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import subprocess
+import sys
+import tempfile
+import threading
+from multiprocessing.connection import Client, Connection, Listener
+
+from cinegen.errors import CinegenError
+
+KEY_VARIABLE = "CINEGEN_WORKER_KEY"
+
+
+def connect(address: str) -> Connection:
+    """The child's end: connect to the parent that started this process."""
+    key = bytes.fromhex(os.environ.pop(KEY_VARIABLE))
+    return Client(address, family="AF_UNIX", authkey=key)
+
+
+class Worker:
+    """The child process and the connection to it (one request at a time)."""
+
+    def __init__(self, module: str, args: list[str], what: str, timeout: float = 120.0):
+        self.what, self.timeout = what, timeout
+        self._lock = threading.Lock()
+        key = secrets.token_bytes(32)
+        self._dir = tempfile.mkdtemp(prefix="cinegen-worker-")
+        address = os.path.join(self._dir, "worker.sock")
+        listener = Listener(address, family="AF_UNIX", authkey=key)
+        env = {**os.environ, KEY_VARIABLE: key.hex()}
+        self.process = subprocess.Popen([sys.executable, "-m", module, address, *args], env=env,
+                                        stdin=subprocess.DEVNULL, start_new_session=True)
+        accepted: list[Connection] = []
+        waiter = threading.Thread(target=lambda: accepted.append(listener.accept()), daemon=True)
+        waiter.start()
+        waiter.join(timeout)
+        listener.close()
+        if not accepted:
+            self.process.kill()
+            self._remove_dir()
+            raise CinegenError(f"the {what} process did not connect within {timeout:.0f} s")
+        self._conn = accepted[0]
+
+    def is_alive(self) -> bool:
+        return self.process.poll() is None
+
+    def request(self, *msg, timeout: float | None = None):
+        """Send one request and return the child's answer; its errors are raised here."""
+        timeout = self.timeout if timeout is None else timeout
+        with self._lock:
+            if not self.is_alive():
+                raise CinegenError(f"the {self.what} process has stopped (exit code {self.process.returncode})")
+            try:
+                self._conn.send(msg)
+                if not self._conn.poll(timeout):
+                    raise CinegenError(f"the {self.what} process did not answer {msg[0]!r} in {timeout:.0f} s")
+                status, value = self._conn.recv()
+            except (EOFError, OSError) as exc:
+                raise CinegenError(f"the {self.what} process is gone ({exc or type(exc).__name__})") from None
+        if status == "error":
+            raise CinegenError(f"{self.what} process: {value}")
+        return value
+
+    def close(self, stop_request: tuple | None = None, timeout: float = 5.0) -> None:
+        """Ask the child to stop (`stop_request`), wait for it, terminate it if it hangs."""
+        if self.is_alive() and stop_request is not None:
+            try:
+                self.request(*stop_request, timeout=timeout)
+            except CinegenError:
+                pass
+        if self.is_alive():
+            try:
+                self.process.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.process.terminate()
+                self.process.wait(timeout=timeout)
+        self._conn.close()
+        self._remove_dir()
+
+    def _remove_dir(self) -> None:
+        try:
+            os.rmdir(self._dir)
+        except OSError:
+            pass
+
+
+def serve(conn: Connection, handle, idle=None) -> None:
+    """The child's request loop: answer each request with `handle(msg)` until it returns
+    `last(value)` or the parent goes away; a failing request is answered with its error
+    and the loop goes on. `idle()` runs when nothing arrived for a second."""
+    while True:
+        try:
+            if not conn.poll(1.0):
+                if idle is not None:
+                    idle()
+                continue
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            reply = handle(msg)
+        except Exception as exc:  # reported to the caller, the child goes on
+            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+            continue
+        if isinstance(reply, _Last):
+            conn.send(("ok", reply.value))
+            return
+        conn.send(("ok", reply))
+
+
+class _Last:
+    def __init__(self, value):
+        self.value = value
+
+
+def last(value=None) -> _Last:
+    """What `handle` returns to answer `value` and end `serve`."""
+    return _Last(value)
