@@ -1,0 +1,46 @@
+"""Helper processes (`cinegen.worker`): errors come back as one clear error, a dead child
+is said to be dead, and the teleop child stops cleanly without ever opening a device."""
+
+from __future__ import annotations
+
+import pytest
+
+from cinegen.errors import CinegenError
+from cinegen.worker import Worker
+
+
+def test_a_bad_request_is_answered_with_its_error_and_the_child_goes_on_then_stops_on_request():
+    w = Worker("cinegen.teleop.process", [], "teleop", timeout=60)
+    try:
+        with pytest.raises(CinegenError, match="teleop process: ValueError: unknown request 'spin'"):
+            w.request("spin", 1)
+        assert w.is_alive()
+        assert w.request("stop") is None  # nothing was open: nothing to report
+        w.process.wait(10)
+        assert w.process.returncode == 0
+        with pytest.raises(CinegenError, match="has stopped"):
+            w.request("status")
+    finally:
+        w.close()
+
+
+def test_a_child_killed_underway_is_reported_not_waited_for():
+    w = Worker("cinegen.teleop.process", [], "teleop", timeout=60)
+    try:
+        w.process.kill()
+        w.process.wait(10)
+        with pytest.raises(CinegenError, match="has stopped|is gone"):
+            w.request("status", timeout=5)
+    finally:
+        w.close()
+
+
+def test_a_device_that_does_not_answer_fails_the_open_with_the_url():
+    w = Worker("cinegen.teleop.process", [], "teleop", timeout=60)
+    try:
+        from cinegen import raff
+
+        with pytest.raises(CinegenError, match="127.0.0.1:9"):
+            w.request("open", raff.example("workcell"), "puma", "socket://127.0.0.1:9", None, None, None)
+    finally:
+        w.close(("stop",))
