@@ -19,21 +19,23 @@ log = logging.getLogger(__name__)
 DEFAULT_PRIORITY = 10  # SCHED_FIFO priority of the host's 1 kHz loops (1..99; the kernel's own threads use 50+)
 
 
-def make_realtime(priority: int | None, cpu: int | None = None, what: str = "this thread") -> str:
-    """SCHED_FIFO `priority` and/or the one core `cpu` for the calling thread; threads it
-    starts afterwards inherit both (Linux). Needs CAP_SYS_NICE (or root) for the priority:
-    without it the thread stays at normal priority and the log says so. Returns what the
-    thread got: "normal" or "SCHED_FIFO <priority>", + " on CPU <n>"."""
+def make_realtime(priority: int | None, cpu: int | None = None, what: str = "this thread", tid: int = 0) -> str:
+    """SCHED_FIFO `priority` and/or the one core `cpu` for the calling thread (or thread
+    `tid`, its `native_id`); threads it starts afterwards inherit both (Linux). Needs
+    CAP_SYS_NICE (or root) for the priority: without it the thread stays at normal
+    priority and the log says so. Returns what the thread got: "normal" or
+    "SCHED_FIFO <priority>", + " on CPU <n>". Call it once setup is done: a real-time
+    thread that imports and builds models holds a core for seconds."""
     got = "normal"
     if cpu is not None and hasattr(os, "sched_setaffinity"):
         try:
-            os.sched_setaffinity(0, {cpu})  # 0: this thread (Linux affinity is per thread)
+            os.sched_setaffinity(tid, {cpu})  # Linux affinity is per thread
         except (OSError, ValueError) as exc:
             log.info("%s: cannot run on CPU %s only (%s)", what, cpu, exc)
             cpu = None
     if priority is not None and hasattr(os, "sched_setscheduler"):
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # 0: this thread
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))  # 0: this thread
             got = f"SCHED_FIFO {priority}"
         except (OSError, PermissionError) as exc:
             log.info("%s: no real-time priority (%s); running at normal priority", what, exc)

@@ -32,7 +32,13 @@ KEY_VARIABLE = "CINEGEN_WORKER_KEY"
 
 
 def connect(address: str) -> Connection:
-    """The child's end: connect to the parent that started this process."""
+    """The child's end: connect to the parent that started this process. SIGUSR1 makes
+    the child print every thread's stack to stderr (where is a loop spending its time)."""
+    import faulthandler
+    import signal
+
+    if hasattr(signal, "SIGUSR1"):
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     key = bytes.fromhex(os.environ.pop(KEY_VARIABLE))
     return Client(address, family="AF_UNIX", authkey=key)
 

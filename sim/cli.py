@@ -83,9 +83,6 @@ def run(args) -> int:
             raise SimError(f"--realtime {args.realtime} outside 1 .. 99")
         if args.afap:
             raise SimError("--realtime with --afap would hold a core for good: pace the simulation")
-        from cinegen.pacing import make_realtime  # noqa: PLC0415
-
-        make_realtime(args.realtime, what="cinegen sim")  # before any thread starts: they inherit it
 
     from cinegen.sim.can_server import CanServer  # noqa: PLC0415
     from cinegen.sim.device import SimDevice  # noqa: PLC0415
@@ -136,6 +133,10 @@ def run(args) -> int:
               f"{can_srv.channel}    (classic frames only)")
         print(f"  ground truth      {truth.address}    (JSON lines: {{\"op\": \"truth\"}})")
         print("  Ctrl-C stops.", flush=True)
+    if args.realtime is not None:
+        from cinegen.pacing import make_realtime  # noqa: PLC0415
+
+        make_realtime(args.realtime, what="cinegen sim")  # setup done; the threads started now inherit it
     hub.start()
     can_srv.start()
     truth.start()

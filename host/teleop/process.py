@@ -98,6 +98,10 @@ class _Child:
         if op == "prepare":
             return self.prepare(*args)
         if op == "start":
+            # real time from here on, not for the setup: this thread (the keepalive the
+            # session starts inherits it) and the device client's reader (the 1 kHz loop)
+            self.scheduling = make_realtime(self._realtime, self._cpu, "teleop")
+            make_realtime(self._realtime, self._cpu, "teleop device client", tid=self.device._thread.native_id)
             self.session.start()
             self.device.stats.clear_send_gap()  # from here on a silence would drop the forces
             return True
@@ -120,7 +124,7 @@ class _Child:
         from cinegen.device import Device
         from cinegen.teleop.session import TeleopSession, TeleopSettings
 
-        self.scheduling = make_realtime(realtime, cpu, "teleop")  # first: the client's threads inherit it
+        self._realtime, self._cpu = realtime, cpu
         world = raff.load(robot_file)
         self.device = Device.open(url, handshake_timeout=5.0)
         self.session = TeleopSession(world.robots[robot_id], self.device, obstacles=world.obstacles,

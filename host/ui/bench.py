@@ -99,7 +99,7 @@ def run_demo(b, config: str, seconds: float, realtime: int | None = None) -> dic
 
     cpu = (os.cpu_count() or 1) - 1 if config == "Ep" else None
     demo = Demo(raff.example("workcell"), port=free_port(), realtime=realtime, realtime_cpu=cpu)
-    driver = None
+    driver = page = None
     try:
         demo.start()
         session, app = demo.session, demo.app
@@ -144,6 +144,8 @@ def run_demo(b, config: str, seconds: float, realtime: int | None = None) -> dic
     finally:
         if driver is not None:
             driver.stop_evt.set()
+        if page is not None:
+            page.close()  # an open page of a stopped server keeps reconnecting (and rendering)
         demo.stop()
 
 
@@ -162,7 +164,7 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
     cpu = (os.cpu_count() or 1) - 1 if config == "Dp" else None
     app = UiApp(path, UiOptions(port=free_port(), watch=False, realtime=realtime, realtime_cpu=cpu,
                                 loop_process=not in_process)).start()
-    session = bridge = paced = None
+    session = bridge = paced = page = None
     drivers: list[_Circle] = []
     try:
         frames = [0]
@@ -245,6 +247,8 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
     finally:
         for d in drivers:
             d.stop_evt.set()
+        if page is not None:
+            page.close()  # an open page of a stopped server keeps reconnecting (and rendering)
         if paced is not None:
             paced.stop()
         if session is not None:
