@@ -134,7 +134,10 @@ class Demo:
         cmd = [sys.executable, "-m", "cinegen.cli", "sim", "--json", "--no-pty", "--hand", "hold"]
         if self.realtime is not None:
             cmd += ["--realtime", str(SIM_PRIORITY)]
-        self._sim_proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=dict(os.environ))
+        # a session of its own: Ctrl-C reaches this process only, which turns the forces off
+        # through the device before it stops the device (the simulator) last
+        self._sim_proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=dict(os.environ),
+                                          start_new_session=True)
         line = self._sim_proc.stdout.readline()
         if not line:
             self._sim_proc.wait(5)

@@ -203,3 +203,42 @@ def test_make_demo_serves_the_page_holds_the_device_and_stops_every_process_clea
         assert proc.poll() is not None, f"the {name} process still runs after the demo stopped"
     with pytest.raises(OSError):
         socket.create_connection(("127.0.0.1", port), timeout=1.0).close()
+
+
+def test_ctrl_c_at_the_terminal_turns_the_forces_off_and_leaves_no_process_behind():
+    """`make demo`, then Ctrl-C: the terminal sends SIGINT to the foreground process group."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from cinegen.procstat import descendants
+
+    # Python's own SIGINT handler even where this test runs with SIGINT ignored (a
+    # background job), in a process group of its own, as a shell's foreground job
+    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            f"from cinegen.cli import main; sys.exit(main(['demo', '--port', '{_free_port()}']))")
+    proc = subprocess.Popen([sys.executable, "-c", code], process_group=0, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    lines = []
+    try:
+        for line in proc.stdout:
+            lines.append(line)
+            if "open http://" in line:
+                break
+        assert proc.poll() is None, "".join(lines)
+        children = descendants(proc.pid)
+        assert len(children) >= 3, children  # the simulator, the teleop process, the UI's loops
+        os.killpg(proc.pid, signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    text = "".join(lines) + out
+    assert proc.returncode == 0, text
+    assert "forces off, device closed, server stopped" in text and "could not disable forces" not in text, text
+    assert "Traceback" not in text, text
+    time.sleep(0.5)
+    alive = [pid for pid in children if os.path.exists(f"/proc/{pid}") and
+             open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
+    assert not alive, f"still running after Ctrl-C: {alive}"
