@@ -225,3 +225,79 @@ def _by_func() -> dict[int, Any]:
         table = {m.frame_id >> FUNC_SHIFT: m for m in db.messages}
         db._cinegen_by_func = table
     return table
+
+
+# --- fast path for fixed-layout messages -------------------------------------------------
+# The 1 kHz wrench command costs ~50 us in cantools' generic encode (signal lookup, per
+# frame validation, bit packing). A message whose signals are byte-aligned little-endian
+# integers of 8/16/32 bits tiling the payload packs with one `struct` call; its layout
+# is derived once from the DBC (still the single source of truth), the values get the
+# same range check and half-away rounding as `encode`, so the bytes are the same.
+
+_STRUCT_CODES = {(8, False): "B", (8, True): "b", (16, False): "H", (16, True): "h",
+                 (32, False): "I", (32, True): "i"}
+
+
+class FixedLayout:
+    """`pack(values)` for one message, values in `signal_names` order (physical units)."""
+
+    def __init__(self, spec) -> None:
+        import struct
+
+        self.name = spec.name
+        self._spec = spec
+        self.func = spec.frame_id >> FUNC_SHIFT
+        sigs = sorted(spec.signals, key=lambda s: s.start)
+        pos, fmt = 0, "<"
+        for sig in sigs:
+            code = _STRUCT_CODES.get((sig.length, bool(sig.is_signed)))
+            if (code is None or sig.byte_order != "little_endian" or sig.is_float or sig.start != pos
+                    or sig.is_multiplexer or sig.multiplexer_ids or sig.choices):
+                raise ValueError(f"{spec.name}.{sig.name}: not a fixed byte-aligned integer layout")
+            fmt += code
+            pos += sig.length
+        if pos != 8 * spec.length:
+            raise ValueError(f"{spec.name}: signals cover {pos} of {8 * spec.length} bits")
+        self.signal_names = tuple(s.name for s in sigs)
+        self._struct = struct.Struct(fmt)
+        self._error = struct.error
+        self._sigs = []
+        for s in sigs:
+            tol = abs(s.scale) * 1e-6
+            lo = -math.inf if s.minimum is None else s.minimum - tol
+            hi = math.inf if s.maximum is None else s.maximum + tol
+            self._sigs.append((s, float(s.offset), float(s.scale), lo, hi, s.scale == 1 and s.offset == 0))
+
+    def frame_id(self, node_id: int = 1, host: int = 0) -> int:
+        return make_id(self.func, node_id, host)
+
+    def pack(self, values) -> bytes:
+        """Payload bytes, identical to `encode(name, dict(zip(signal_names, values)))`;
+        EncodeError for a missing, non-numeric or out-of-range value."""
+        if len(values) != len(self._sigs):
+            raise EncodeError(f"{self.name}: {len(values)} values for the signals {list(self.signal_names)}",
+                              "missing_signal")
+        raw = []
+        for v, (sig, off, scale, lo, hi, plain) in zip(values, self._sigs):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                _to_raw(self._spec, sig, v)  # encode()'s own error (a string is a choice name)
+                raise EncodeError(f"{self.name}.{sig.name}: value {v!r} is not a number")
+            if not lo <= v <= hi:  # nan and inf fail here too
+                _to_raw(self._spec, sig, v)  # raises encode()'s own error for this value
+                raise EncodeError(f"{self.name}.{sig.name}: value {v} outside [{sig.minimum}, {sig.maximum}]", "out_of_range")
+            raw.append(v if plain and isinstance(v, int) else round_half_away((v - off) / scale))
+        try:
+            return self._struct.pack(*raw)
+        except self._error as exc:
+            raise EncodeError(f"{self.name}: cannot encode {list(values)!r}: {exc}", "out_of_range") from None
+
+
+_LAYOUTS: dict[str, FixedLayout] = {}
+
+
+def fixed_layout(name: str) -> FixedLayout:
+    """The struct fast path of message `name` (ValueError if its layout is not fixed)."""
+    layout = _LAYOUTS.get(name)
+    if layout is None:
+        layout = _LAYOUTS[name] = FixedLayout(message_spec(name))
+    return layout

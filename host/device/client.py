@@ -379,6 +379,9 @@ class Device:
         if self.listen_only:
             raise DeviceError(f"{self.url}: opened listen-only: {name} not sent")
         frame_id, data = self._codec.encode(name, signals, node_id=self.node_id)
+        self._send_frame(frame_id, data)
+
+    def _send_frame(self, frame_id: int, data: bytes) -> None:
         with self._send_lock:
             self._link.send(frame_id, data)
         t = time.perf_counter()
@@ -407,10 +410,18 @@ class Device:
             self._send("host_wrench_force", {"force_x": f[0], "force_y": f[1], "force_z": f[2], "seq": seq & 0xFF, "echo_seq": echo & 0xFF})
             self._send("host_wrench_torque", {"torque_x": tq[0], "torque_y": tq[1], "torque_z": tq[2], "seq": seq & 0xFF})
         else:
-            self._send(
-                "host_wrench_fd",
-                {"force_x": f[0], "force_y": f[1], "force_z": f[2], "torque_x": tq[0], "torque_y": tq[1], "torque_z": tq[2], "seq": seq, "echo_seq": echo},
-            )
+            layout = self._wrench_layout()
+            if layout is None:
+                self._send(
+                    "host_wrench_fd",
+                    {"force_x": f[0], "force_y": f[1], "force_z": f[2], "torque_x": tq[0], "torque_y": tq[1], "torque_z": tq[2], "seq": seq, "echo_seq": echo},
+                )
+            else:  # the 1 kHz path: the DBC's layout as one struct (codec.fixed_layout, same bytes)
+                if self._link is None:
+                    raise DeviceError(f"{self.url}: not connected")
+                if self.listen_only:
+                    raise DeviceError(f"{self.url}: opened listen-only: host_wrench_fd not sent")
+                self._send_frame(layout.frame_id(self.node_id), layout.pack((f[0], f[1], f[2], tq[0], tq[1], tq[2], seq, echo)))
         now = time.perf_counter()
         self._last_command = now
         self._cmd_tick = st.seq if st is not None else None
@@ -420,6 +431,21 @@ class Device:
         self._commands.pop((seq - 512) % 65536, None)
         self._force, self._torque = f, tq
         return seq
+
+    _WRENCH_FD_SIGNALS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z", "seq", "echo_seq")
+
+    def _wrench_layout(self):
+        """codec.fixed_layout("host_wrench_fd") when the DBC's layout allows it, else None."""
+        layout = getattr(self, "_wrench_fd_layout", False)
+        if layout is False:
+            try:
+                layout = self._codec.fixed_layout("host_wrench_fd")
+                if layout.signal_names != self._WRENCH_FD_SIGNALS:
+                    layout = None
+            except (AttributeError, ValueError):
+                layout = None
+            self._wrench_fd_layout = layout
+        return layout
 
     def applied_seq(self, state: DeviceState) -> int:
         """Seq of the host command the device applied at `state`'s tick.

@@ -279,17 +279,29 @@ class ProxyContact:
         winv_at = A.T if metric is None else np.linalg.solve(metric, A.T)
         if null is not None:
             winv_at = null @ winv_at
-        lam = np.zeros(len(b))
-        norms = np.einsum("ij,ji->i", A, winv_at)
+        # (the same float operations in the same order as the textbook loop, on Python
+        # floats and contiguous rows: numpy's per-call overhead dwarfs the arithmetic at
+        # this size; a row whose multiplier does not change leaves dq as it is)
+        norms = np.einsum("ij,ji->i", A, winv_at).tolist()
+        rows_a = list(A)
+        cols = list(np.ascontiguousarray(winv_at.T))
+        bl = b.tolist()
+        live = [k for k in range(len(bl)) if not norms[k] < 1e-12]
+        lam = [0.0] * len(bl)
         dq = dq_des.copy()
         for _ in range(iterations):
-            for k in range(len(b)):
-                if norms[k] < 1e-12:
-                    continue
-                step = (b[k] - A[k] @ dq) / norms[k]
-                new = max(0.0, lam[k] + step)
-                dq += (new - lam[k]) * winv_at[:, k]
-                lam[k] = new
+            changed = False
+            for k in live:
+                lk = lam[k]
+                new = lk + (bl[k] - float(rows_a[k] @ dq)) / norms[k]
+                if not new > 0.0:  # max(0.0, new), nan included
+                    new = 0.0
+                if new != lk:
+                    dq += (new - lk) * cols[k]
+                    lam[k] = new
+                    changed = True
+            if not changed:  # a sweep that moved nothing: every later one repeats it exactly
+                break
         return dq
 
 

@@ -69,6 +69,15 @@ def _session_for(robot_name: str):
         return TeleopSession(robot, obstacles=obstacles, settings=TeleopSettings(mapping=MappingSettings(scale=2.0), link=3))
     from cinegen import raff
 
+    if robot_name == "workcell":  # `make demo`'s PUMA, its obstacles and its settings file
+        from pathlib import Path
+
+        from cinegen.teleop.session import load_settings
+
+        path = raff.example("workcell")
+        world = raff.load(path)
+        return TeleopSession(world.robots["puma"], obstacles=world.obstacles,
+                             settings=load_settings(Path(path).with_suffix(".teleop.toml")))
     world = raff.load(raff.example(robot_name))
     robot = next(iter(world.robots.values()))
     return TeleopSession(robot, obstacles=world.obstacles, settings=TeleopSettings(mapping=MappingSettings(scale=2.0)))
@@ -207,7 +216,8 @@ def write_section(doc: Path, section: str) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cinegen.teleop.bench")
     ap.add_argument("--seconds", type=float, default=2.0, help="virtual seconds per latency case")
-    ap.add_argument("--robots", default="arm3,ur5,minidelta", help="robots (arm3 = built-in 3R arm against a wall; else RAFF examples)")
+    ap.add_argument("--robots", default="arm3,ur5,minidelta,workcell",
+                    help="robots (arm3 = built-in 3R arm against a wall; workcell = the demo's PUMA with its obstacles and settings; else RAFF examples)")
     ap.add_argument("--doc", default="docs/haptics.md")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
