@@ -316,7 +316,8 @@ def coupling_wrench(
 ) -> np.ndarray:
     """Spring-damper pulling the hand (target) toward the proxy, world axes (6,)."""
     f = stiffness * (proxy.translation - target.translation)
-    t = rot_stiffness * (target.rotation @ pin.log3(target.rotation.T @ proxy.rotation))
+    rt = target.rotation  # (each access converts a copy)
+    t = rot_stiffness * (rt @ pin.log3(rt.T @ proxy.rotation))
     if relative_twist is not None:  # proxy twist minus target twist (linear, angular)
         f += damping * relative_twist[:3]
         t += rot_damping * relative_twist[3:]

@@ -130,6 +130,7 @@ class ActuatorLoad:
 
     def __post_init__(self) -> None:
         self.data = self.model.createData()
+        self._zero_v = np.zeros(self.model.nv)  # v = a = 0 (pinocchio only reads them)
         eff = np.asarray(self.model.effortLimit, dtype=float)
         self.limit = np.where((eff > 0) & np.isfinite(eff), eff, np.inf)
 
@@ -139,12 +140,16 @@ class ActuatorLoad:
         return pin.rnea(self.model, self.data, q, v, a).copy()
 
     def energy_and_gradient(self, q, v=None, a=None) -> tuple[float, np.ndarray, np.ndarray]:
-        v = np.zeros(self.model.nv) if v is None else v
-        a = np.zeros(self.model.nv) if a is None else a
+        if v is None or a is None:
+            zero = self._zero_v if self._zero_v.size == self.model.nv else np.zeros(self.model.nv)
+            v = zero if v is None else v
+            a = zero if a is None else a
         dtau_dq, _, _ = pin.computeRNEADerivatives(self.model, self.data, q, v, a)
         tau = self.data.tau.copy()
         r = np.abs(tau) / self.limit
         p = (r - self.margin_ratio) / (1.0 - self.margin_ratio)
+        if (p <= 0.0).all():  # every actuator below the margin (the usual tick): V = 0, dV = 0 (nan: not here)
+            return 0.0, np.zeros(self.model.nv), r
         val, dval = barrier(p)
         # d p_i / dq = sign(tau_i) dtau_i/dq / (tau_max_i (1 - r0))
         coeff = dval * np.sign(tau) / (self.limit * (1.0 - self.margin_ratio))
@@ -182,6 +187,8 @@ class JointLimitBarrier:
         width = self.margin * (self.hi - self.lo)
         x = np.asarray(q)[self.idx_q]
         p_lo, p_hi = (self.lo + width - x) / width, (x - (self.hi - width)) / width
+        if (p_lo <= 0.0).all() and (p_hi <= 0.0).all():  # no joint in its margin: exactly 0 (nan: not here)
+            return 0.0, g
         v_lo, d_lo = barrier(p_lo)
         v_hi, d_hi = barrier(p_hi)
         g[self.idx_v] = self.stiffness * (d_hi - d_lo) / width

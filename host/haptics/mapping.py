@@ -129,6 +129,7 @@ class DeviceToRobot:
     def __post_init__(self) -> None:
         self._align = _rpy(self.settings.align_rpy)
         self._lo, self._hi = np.array(self.settings.workspace_min), np.array(self.settings.workspace_max)
+        self._boxed = bool(np.isfinite(self._lo).any() or np.isfinite(self._hi).any())
         self.reset()
 
     def reset(self, target: pin.SE3 | None = None) -> None:
@@ -169,9 +170,14 @@ class DeviceToRobot:
         else:
             t = self.target.translation + s.rate_gain * dt * (self._align @ (p - self._anchor))
             self._offset = t
-        t = np.minimum(np.maximum(t, self._lo), self._hi)
-        omega = s.rotation_rate * self._align @ _dead_zone(np.asarray(joystick_angles, float), s.rotation_dead_zone)
-        rot = pin.exp3(omega * dt) @ self.target.rotation
+        if self._boxed:  # (an infinite box clamps nothing: skipped, the same numbers)
+            t = np.minimum(np.maximum(t, self._lo), self._hi)
+        dz = _dead_zone(np.asarray(joystick_angles, float), s.rotation_dead_zone)
+        if dz.any():
+            omega = s.rotation_rate * self._align @ dz
+            rot = pin.exp3(omega * dt) @ self.target.rotation
+        else:  # a joystick inside its dead zone: exp3(0) = I, the rotation stays
+            rot = self.target.rotation
         self.target = pin.SE3(rot, t)
         return self.target
 

@@ -491,7 +491,11 @@ class TeleopSession:
         if self.mapping.clutched:  # indexing: the device is free while the robot waits
             terms = {k: np.zeros(6) for k in terms}
         self._terms = terms
-        w = np.sum(list(terms.values()), axis=0)
+        w = None  # Σ terms in their order, row after row (what np.sum(axis=0) does, minus its overhead)
+        for term in terms.values():
+            w = term.copy() if w is None else w + term
+        if w is None:
+            w = np.zeros(6)
         force = self.mapping.force_to_device(w[:3])
         torque = s.torque_scale * (self.mapping._align.T @ w[3:])
         desired = saturate(np.concatenate((force, torque)), s.max_force, s.max_torque)
