@@ -399,8 +399,9 @@ class Device:
             return self._send_wrench_locked(force, torque)
 
     def _send_wrench_locked(self, force, torque) -> int:
-        f = np.clip(np.asarray(force, dtype=float), -32.0, 32.0)
-        tq = np.clip(np.asarray(torque, dtype=float), -3.2, 3.2)
+        # (np.minimum/np.maximum: np.clip's values, at a fraction of its per-call cost)
+        f = np.minimum(np.maximum(np.asarray(force, dtype=float), -32.0), 32.0)
+        tq = np.minimum(np.maximum(np.asarray(torque, dtype=float), -3.2), 3.2)
         with self._send_lock:
             self._seq = (self._seq + 1) % 65536
             seq = self._seq

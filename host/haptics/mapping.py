@@ -193,4 +193,6 @@ class DeviceToRobot:
         s = self.settings
         p = np.asarray(position, dtype=float)
         t = self._offset + s.scale * self._align @ (p - self._anchor)
+        if not self._boxed:  # clamping to an infinite box returns t itself (nan and inf too)
+            return t - t
         return t - np.minimum(np.maximum(t, self._lo), self._hi)

@@ -83,8 +83,23 @@ def _session_for(robot_name: str):
     return TeleopSession(robot, obstacles=world.obstacles, settings=TeleopSettings(mapping=MappingSettings(scale=2.0)))
 
 
-def measure_latency(name: str, session, seconds: float = 2.0, seed: int = 1) -> LatencyResult:
-    """Run the co-simulated loop; session None = the zero-wrench baseline host."""
+BALL_CENTRE, BALL_RADIUS = np.array([0.450, 0.350, -0.150]), 0.080  # raff/examples/workcell.raff
+
+
+def _into_the_ball(session):
+    """Hand offset (device m) over time that drives the work cell's tool 30 mm into its
+    ball in 0.5 s and holds it there (device and robot axes are aligned, scale from the
+    settings): the proxy then works on contacts every tick."""
+    tool0 = session._tool_pose(session.q).translation
+    to_ball = BALL_CENTRE - tool0
+    direction = to_ball / np.linalg.norm(to_ball)
+    travel = (np.linalg.norm(to_ball) - BALL_RADIUS + 0.03) / session.settings.mapping.scale
+    return lambda tt: direction * travel * min(1.0, tt / 0.5)
+
+
+def measure_latency(name: str, session, seconds: float = 2.0, seed: int = 1, hand=None) -> LatencyResult:
+    """Run the co-simulated loop; session None = the zero-wrench baseline host; hand:
+    offset of the hand (device m) as a function of time, default a 15 mm circle."""
     from cinegen.haptics.simwall import _bring_up, _SerialHost
     from cinegen.protocol import codec, framing
     from cinegen.sim.device import SimDevice
@@ -97,6 +112,7 @@ def measure_latency(name: str, session, seconds: float = 2.0, seed: int = 1) -> 
         host = _SerialHost(dev)
         _bring_up(dev, host)
         sub, dec = host.sub, framing.StreamDecoder()
+        wrench = codec.fixed_layout("host_wrench_fd")
         step = dev.period  # current-loop period (0.1 ms)
         centre = np.array(WORKSPACE_CENTRE)
         sample_time: dict[int, float] = {}  # our command seq -> device time of the answered sample
@@ -106,7 +122,10 @@ def measure_latency(name: str, session, seconds: float = 2.0, seed: int = 1) -> 
         hb_next = dev.time
         while dev.time < t_end:
             tt = dev.time - (t_end - seconds)
-            dev.set_hand_target(centre + 0.015 * np.array([math.sin(2 * math.pi * tt), math.cos(2 * math.pi * tt) - 1, 0.0]))
+            if hand is None:
+                dev.set_hand_target(centre + 0.015 * np.array([math.sin(2 * math.pi * tt), math.cos(2 * math.pi * tt) - 1, 0.0]))
+            else:
+                dev.set_hand_target(centre + hand(tt))
             dev.advance(step)
             if dev.time >= hb_next:
                 host.send("host_heartbeat", {"protocol_version": 1, "host_state": 1, "uptime": round(dev.time, 3)})
@@ -142,10 +161,9 @@ def measure_latency(name: str, session, seconds: float = 2.0, seed: int = 1) -> 
                     t_solver = t_forces = 0.0
                 t2 = time.thread_time()
                 seq = (seq + 1) % 65536
-                fid_out, data = codec.encode("host_wrench_fd", {
-                    "force_x": float(f[0]), "force_y": float(f[1]), "force_z": float(f[2]),
-                    "torque_x": float(tq[0]), "torque_y": float(tq[1]), "torque_z": float(tq[2]),
-                    "seq": seq, "echo_seq": int(s["seq"])})
+                # the device client's send path: the DBC layout as one struct (codec.fixed_layout)
+                fid_out = wrench.frame_id(1)
+                data = wrench.pack((float(f[0]), float(f[1]), float(f[2]), float(tq[0]), float(tq[1]), float(tq[2]), seq, int(s["seq"])))
                 wire = framing.encode_frame(fid_out, data)
                 t3 = time.thread_time()
                 host_time = t3 - t0
@@ -216,16 +234,18 @@ def write_section(doc: Path, section: str) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cinegen.teleop.bench")
     ap.add_argument("--seconds", type=float, default=2.0, help="virtual seconds per latency case")
-    ap.add_argument("--robots", default="arm3,ur5,minidelta,workcell",
-                    help="robots (arm3 = built-in 3R arm against a wall; workcell = the demo's PUMA with its obstacles and settings; else RAFF examples)")
+    ap.add_argument("--robots", default="arm3,ur5,minidelta,workcell,workcell-ball",
+                    help="robots (arm3 = built-in 3R arm against a wall; workcell = the demo's PUMA with its obstacles "
+                         "and settings, workcell-ball = the same pushed into its ball; else RAFF examples)")
     ap.add_argument("--doc", default="docs/haptics.md")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
     results = [measure_latency("baseline", None, args.seconds)]
     print(f"baseline: median {statistics.median(results[0].latency) * 1e3:.2f} ms", flush=True)
     for name in args.robots.split(","):
-        session = _session_for(name)
-        r = measure_latency(name, session, args.seconds)
+        contact = name == "workcell-ball"
+        session = _session_for("workcell" if contact else name)
+        r = measure_latency(name, session, args.seconds, hand=_into_the_ball(session) if contact else None)
         results.append(r)
         print(f"{name}: median {r.q(r.latency, 50) * 1e3:.2f} ms p99 {r.q(r.latency, 99) * 1e3:.2f} ms, host {r.q(r.host, 50) * 1e6:.0f} us", flush=True)
     walls = wall_table(args.quick)

@@ -483,7 +483,7 @@ class TeleopSession:
             grads["actuator_load"] = self.load.energy_and_gradient(self.q)[1]
         if self.limits is not None:
             grads["joint_limits"] = self.limits.energy_and_gradient(self.q)[1]
-        active = {k: g for k, g in grads.items() if np.any(g)}
+        active = {k: g for k, g in grads.items() if g.any()}
         jac = self._task_jacobian(self.q) if active else None
         for k in grads:
             terms[k] = joint_gradient_to_wrench(active[k], jac) if k in active else np.zeros(6)
