@@ -184,10 +184,10 @@ class ProxyContact:
             self._odo_b[k] = self._odo[self._pb[k]]
             pa, pb = np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2())
             n = np.array(res.normal)
-            nn = np.linalg.norm(n)
+            nn = math.sqrt(n.dot(n))  # np.linalg.norm's own formula for a vector, minus its overhead
             if nn == 0.0:
                 n = pb - pa
-                nn = np.linalg.norm(n)
+                nn = math.sqrt(n.dot(n))
             n = n / nn if nn > 0 else np.array([0.0, 0.0, 1.0])
             out.append(Contact(k, objs[int(self._pa[k])].name, objs[int(self._pb[k])].name, d, pa, pb, n))
         return out
