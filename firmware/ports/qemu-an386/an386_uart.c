@@ -28,6 +28,15 @@ void an386_uart_init(void)
     const uint32_t b = AN386_UART0_BASE;
     UART_CTRL(b) = 0;
     UART_BAUDDIV(b) = 16u; /* the minimum divider: 1.5625 Mbaud at 25 MHz */
+    /* The bootloader jumps here without a reset, so the UART may still hold a byte it
+     * received. With its RX flag cleared below, that byte would never interrupt, and a
+     * full holding register takes no further byte: receive would be dead for good
+     * (seen: now and then, after a start, the application answered no request while its
+     * heartbeats went out). Drain it, and clear the overrun flags. */
+    while ((UART_STATE(b) & UART_STATE_RXFULL) != 0u) {
+        (void)UART_DATA(b);
+    }
+    UART_STATE(b) = UART_STATE_RXOVR | UART_STATE_TXOVR; /* write 1: clear */
     UART_INTSTATUS(b) = UART_INT_TX | UART_INT_RX | UART_INT_RXO;
     UART_CTRL(b) = UART_CTRL_TXEN | UART_CTRL_RXEN | UART_CTRL_TXIE | UART_CTRL_RXIE |
                    UART_CTRL_RXOIE;
