@@ -44,6 +44,9 @@ PID_MOVING_MASS = 400  # firmware parameter: calibrated mass for gravity compens
 HEARTBEAT_PERIOD = 0.1  # s, the DBC's 10 Hz
 HEARTBEAT_TICKS = 100  # the same in device ticks (1 kHz state seq)
 HOLD_TICKS = 10  # device ticks: re-send the held wrench when the caller sent none for this long
+# listeners that take longer than this (s) leave the core LISTENER_YIELD s before the next state
+LISTENER_BUDGET = 1e-3
+LISTENER_YIELD = 1e-4
 # The firmware drops forces after 50 ms without commands (its heartbeat timeout). A
 # caller of set_force() expects the force held (SDK semantics), so the reader thread
 # repeats the last command every 10 device ticks while forces are enabled: a live host
@@ -218,7 +221,14 @@ class Device:
                     got = self._link.recv(timeout=0.0) if n < 64 else None
                 state, self._pending_state = self._pending_state, None
                 if state is not None:
+                    t_notify = time.perf_counter()
                     self._notify(state)
+                    if time.perf_counter() - t_notify > LISTENER_BUDGET:
+                        # the listeners took longer than a state period: this thread would
+                        # never sleep. Leave the core for a moment, so that a real-time
+                        # reader never holds it for good (the kernel would throttle every
+                        # real-time task on that core for ~50 ms of each second).
+                        time.sleep(LISTENER_YIELD)
                 backoff = 0.2
             except Exception as exc:
                 if not self._running:
