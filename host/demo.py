@@ -19,7 +19,6 @@ import logging
 import signal
 import sys
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -94,8 +93,9 @@ class Demo:
             self.app.start()
             self.bridge.start()
             if self.device is not None:
-                self.device.calibrate()
-                self._place_hand(self._still_handle())
+                from cinegen.teleop.process import prepare_handle
+
+                self._place_hand(prepare_handle(self.device))
             else:
                 self._place_hand(self.session.prepare())
             self.session.start()
@@ -118,8 +118,9 @@ class Demo:
         """The device's state and faults and the client's link statistics, wherever the
         session runs: {"device_state", "faults", "stats"}."""
         if self.device is not None:
-            dev = self.device
-            return {"device_state": dev.device_state, "faults": list(dev.faults.names), "stats": dev.stats.summary()}
+            from cinegen.teleop.process import device_status
+
+            return device_status(self.device)
         return self.session.status()
 
     def _start_sim_process(self) -> str:
@@ -150,14 +151,6 @@ class Demo:
         """Ground truth: the force the simulated hand exerts on the handle (N)."""
         tr = self.sim.truth()
         return np.asarray(tr["hand_force"] if isinstance(tr, dict) else tr.hand_force, dtype=float)
-
-    def _still_handle(self, timeout: float = 3.0) -> np.ndarray:
-        """Where the handle is once lifted off its dock and still."""
-        time.sleep(0.3)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and np.linalg.norm(self.device.state.velocity) > 2e-3:
-            time.sleep(0.05)
-        return self.device.get_position().copy()
 
     def _place_hand(self, p: np.ndarray) -> None:
         """Put the hand gizmo (and the simulated hand) where the handle is: the mapping

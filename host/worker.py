@@ -6,7 +6,7 @@ as `python -m MODULE SOCKET ARGS...` (a fresh interpreter: nothing forked mid-th
 and unlike multiprocessing's "spawn" the caller's main script is not run again); the
 child connects back with the random key it finds in its environment.
 
-    parent:  worker = Worker("cinegen.ui.loop_process", ["1e-3"])
+    parent:  worker = Worker("cinegen.teleop.process", [], "teleop")
              worker.request("op", ...)        # -> the child's answer, or CinegenError
     child:   conn = worker.connect(sys.argv[1])
              ... conn.recv() / conn.send(("ok", value)) or (("error", text)) ...
@@ -110,16 +110,12 @@ class Worker:
             pass
 
 
-def serve(conn: Connection, handle, idle=None) -> None:
+def serve(conn: Connection, handle) -> None:
     """The child's request loop: answer each request with `handle(msg)` until it returns
     `last(value)` or the parent goes away; a failing request is answered with its error
-    and the loop goes on. `idle()` runs when nothing arrived for a second."""
+    and the loop goes on."""
     while True:
         try:
-            if not conn.poll(1.0):
-                if idle is not None:
-                    idle()
-                continue
             msg = conn.recv()
         except (EOFError, OSError):
             return

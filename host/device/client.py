@@ -384,12 +384,15 @@ class Device:
 
     # --- sending --------------------------------------------------------------------------
     def _send(self, name: str, signals: dict) -> None:
+        self._check_can_send(name)
+        frame_id, data = self._codec.encode(name, signals, node_id=self.node_id)
+        self._send_frame(frame_id, data)
+
+    def _check_can_send(self, name: str) -> None:
         if self._link is None:
             raise DeviceError(f"{self.url}: not connected")
         if self.listen_only:
             raise DeviceError(f"{self.url}: opened listen-only: {name} not sent")
-        frame_id, data = self._codec.encode(name, signals, node_id=self.node_id)
-        self._send_frame(frame_id, data)
 
     def _send_frame(self, frame_id: int, data: bytes) -> None:
         with self._send_lock:
@@ -428,10 +431,7 @@ class Device:
                     {"force_x": f[0], "force_y": f[1], "force_z": f[2], "torque_x": tq[0], "torque_y": tq[1], "torque_z": tq[2], "seq": seq, "echo_seq": echo},
                 )
             else:  # the 1 kHz path: the DBC's layout as one struct (codec.fixed_layout, same bytes)
-                if self._link is None:
-                    raise DeviceError(f"{self.url}: not connected")
-                if self.listen_only:
-                    raise DeviceError(f"{self.url}: opened listen-only: host_wrench_fd not sent")
+                self._check_can_send("host_wrench_fd")
                 self._send_frame(layout.frame_id(self.node_id), layout.pack((f[0], f[1], f[2], tq[0], tq[1], tq[2], seq, echo)))
         now = time.perf_counter()
         self._last_command = now

@@ -32,11 +32,25 @@ from cinegen.pacing import DEFAULT_PRIORITY, make_realtime
 log = logging.getLogger(__name__)
 
 
+def prepare_handle(dev, timeout: float = 3.0) -> np.ndarray:
+    """Homing, then the handle lifted off its dock and still: where it is (the mapping
+    anchors at the first sample, so a UI's hand gizmo goes there)."""
+    dev.calibrate()
+    time.sleep(0.3)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and np.linalg.norm(dev.state.velocity) > 2e-3:
+        time.sleep(0.05)
+    return dev.get_position().copy()
+
+
+def device_status(dev) -> dict:
+    """{"device_state", "faults", "stats" (the client's link statistics)} of a Device."""
+    return {"device_state": dev.device_state, "faults": list(dev.faults.names), "stats": dev.stats.summary()}
+
+
 class TeleopProcess:
     """Parent side: the child's TeleopSession, by request (a `TeleopSession`-like surface
     for what a UI needs: snapshot, stop)."""
-
-    device = None  # no Device in this process (the bridge asks this)
 
     def __init__(self, robot_file, robot_id: str, device_url: str, settings=None,
                  realtime: int | None = DEFAULT_PRIORITY, cpu: int | None = None, timeout: float = 60.0):
@@ -96,7 +110,7 @@ class _Child:
         if op == "open":
             return self.open(*args)
         if op == "prepare":
-            return self.prepare(*args)
+            return prepare_handle(self.device, *args)
         if op == "start":
             # real time from here on, not for the setup: this thread (the keepalive the
             # session starts inherits it) and the device client's reader (the 1 kHz loop)
@@ -131,21 +145,9 @@ class _Child:
                                      settings=settings or TeleopSettings())
         return True
 
-    def prepare(self, timeout: float):
-        """Homing, then the handle lifted off its dock and still: where it is."""
-        dev = self.device
-        dev.calibrate()
-        time.sleep(0.3)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and np.linalg.norm(dev.state.velocity) > 2e-3:
-            time.sleep(0.05)
-        return dev.get_position().copy()
-
     def status(self) -> dict:
-        dev = self.device
         loop = self.session.meter.summary() if self.session is not None else None
-        return {"device_state": dev.device_state, "faults": list(dev.faults.names),
-                "stats": dev.stats.summary(), "loop": loop, "scheduling": self.scheduling}
+        return {**device_status(self.device), "loop": loop, "scheduling": self.scheduling}
 
     def stop(self) -> dict:
         if self.session is not None:

@@ -84,6 +84,30 @@ def _session(app):
     return session
 
 
+def _open_counted_page(b, app):
+    """A page on the app's server and a counter of the websocket frames it receives:
+    (page, viser client, [count]). Playwright delivers the page's events only while this
+    thread is inside a Playwright call: read the count after one (e.g. `_rendered`)."""
+    from cinegen.ui.browser import open_page
+
+    frames = [0]
+
+    def count_frames(page) -> None:
+        page.on("websocket", lambda ws: ws.on("framereceived", lambda _p: frames.__setitem__(0, frames[0] + 1)))
+
+    page, client = open_page(b, app, setup=count_frames, viewport=VIEWPORT)
+    return page, client, frames
+
+
+def _count_renders(page) -> None:
+    """Count the page's requestAnimationFrame callbacks from now on."""
+    page.evaluate("() => { window.__n = 0; const f = () => { window.__n++; requestAnimationFrame(f); }; requestAnimationFrame(f); }")
+
+
+def _rendered(page) -> int:
+    return page.evaluate("() => window.__n")
+
+
 def _chromium_pids() -> list[int]:
     from cinegen.procstat import command_name, descendants
 
@@ -95,7 +119,7 @@ def run_demo(b, config: str, seconds: float, realtime: int | None = None) -> dic
     from cinegen import raff
     from cinegen.demo import Demo
     from cinegen.procstat import CpuMeter
-    from cinegen.ui.browser import free_port, open_page
+    from cinegen.ui.browser import free_port
 
     cpu = (os.cpu_count() or 1) - 1 if config == "Ep" else None
     demo = Demo(raff.example("workcell"), port=free_port(), realtime=realtime, realtime_cpu=cpu)
@@ -103,9 +127,7 @@ def run_demo(b, config: str, seconds: float, realtime: int | None = None) -> dic
     try:
         demo.start()
         session, app = demo.session, demo.app
-        frames = [0]
-        page, _client = open_page(b, app, viewport=VIEWPORT, setup=lambda pg: pg.on(
-            "websocket", lambda ws: ws.on("framereceived", lambda _p: frames.__setitem__(0, frames[0] + 1))))
+        page, _client, frames = _open_counted_page(b, app)
         hand0 = demo.bridge.hand_position.copy()
         driver = _Circle(lambda d: demo.bridge._on_hand(pin.SE3(np.eye(3), hand0 + d)), radius=0.01)
         driver.start()
@@ -118,13 +140,13 @@ def run_demo(b, config: str, seconds: float, realtime: int | None = None) -> dic
         meter = CpuMeter({"server": lambda: [os.getpid()], "loops": lambda: [pids["loops"]] if pids["loops"] else [],
                           "browser": _chromium_pids, "sim": lambda: [pids["sim"]],
                           "teleop": lambda: [pids["teleop"]]}).start()
-        page.evaluate("() => { window.__n = 0; const f = () => { window.__n++; requestAnimationFrame(f); }; requestAnimationFrame(f); }")
+        _count_renders(page)
         f0, t0 = frames[0], time.monotonic()
         session.clear_stats()
         faults0 = demo.status()["faults"]
         time.sleep(seconds)
         dt = time.monotonic() - t0
-        raf = page.evaluate("() => window.__n") / dt  # (also delivers the page's queued websocket events)
+        raf = _rendered(page) / dt  # (also delivers the page's queued websocket events)
         out = {"config": config, "scene": app.scene_meter.summary(), "client_hz": (frames[0] - f0) / dt,
                "raf_hz": raf, "cpu": meter.percent()}
         stats = app.runner_stats()
@@ -155,7 +177,7 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
     from cinegen.ui.runtime import PacedLoop
 
     from cinegen.ui.app import UiApp, UiOptions
-    from cinegen.ui.browser import free_port, open_page, set_camera
+    from cinegen.ui.browser import free_port, set_camera
     from cinegen.ui.teleop_bridge import TeleopBridge
 
     in_process = config == "B0"
@@ -167,12 +189,7 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
     session = bridge = paced = page = None
     drivers: list[_Circle] = []
     try:
-        frames = [0]
-
-        def count_frames(page) -> None:
-            page.on("websocket", lambda ws: ws.on("framereceived", lambda _p: frames.__setitem__(0, frames[0] + 1)))
-
-        page, client = open_page(b, app, setup=count_frames, viewport=VIEWPORT)
+        page, client, frames = _open_counted_page(b, app)
         time.sleep(1.0)
         pts = np.array([p[0] for p in app.state()["poses"].values()])
         centre, extent = pts.mean(axis=0), float(np.ptp(pts, axis=0).max())
@@ -217,13 +234,13 @@ def run_config(b, path: Path, link: str, config: str, seconds: float, realtime: 
                               "browser": _chromium_pids}).start()
         f0, t0 = frames[0], time.monotonic()
         tele0 = session.snapshot() if session else None
-        page.evaluate("() => { window.__n = 0; const f = () => { window.__n++; requestAnimationFrame(f); }; requestAnimationFrame(f); }")
+        _count_renders(page)
         if session is not None:
             session.tick_cost.clear()
             session.tick_start.clear()
         time.sleep(seconds)
         dt = time.monotonic() - t0
-        raf = page.evaluate("() => window.__n") / dt
+        raf = _rendered(page) / dt
         client_hz = (frames[0] - f0) / dt
         out = {"config": config, "scene": app.scene_meter.summary(), "client_hz": client_hz, "raf_hz": raf,
                "cpu": cpu_meter.percent()}
