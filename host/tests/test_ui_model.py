@@ -408,3 +408,32 @@ def test_a_position_only_gizmo_offers_no_rotation_rings_and_a_pose_gizmo_does():
             view.set_mode("spin")
     finally:
         app.stop()
+
+
+def test_a_joint_value_a_client_typed_is_not_overwritten_before_its_callback_drives_it():
+    """viser stores a client's slider edit, then runs our callback on its thread pool; the
+    panel's periodic refresh may run in between and must not put the old value back."""
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    from cinegen.ui.app import UiApp, UiOptions
+    from cinegen.ui.browser import free_port
+
+    path = Path(__file__).resolve().parents[2] / "raff" / "examples" / "manipulator_5dof.raff"
+    app = UiApp(path, UiOptions(port=free_port(), watch=False)).start()
+    try:
+        panels = app.panels
+        qi = min(panels.joint_rows)
+        slider, driven, scale = panels.joint_rows[qi]
+        q0 = app.loop.snapshot().q.copy()
+        typed = round(float(np.degrees(q0[qi])) + 40.0, 1)
+        slider._impl.value = typed  # what viser does with the client's message, before the callback
+        panels.refresh(q0, 1.0)  # the scene thread's refresh comes first
+        assert slider.value == typed
+        panels._on_joint(SimpleNamespace(client_id=1), qi, slider, driven, scale)  # then the callback
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and abs(app.loop.snapshot().q[qi] - np.radians(typed)) > 1e-9:
+            time.sleep(0.05)
+        assert app.loop.snapshot().q[qi] == pytest.approx(np.radians(typed), abs=1e-9)
+    finally:
+        app.stop()

@@ -78,6 +78,9 @@ class Panels:
         self.json_btn.on_click(lambda e: self._export(e, "json"))
         self.status_md = gui.add_markdown("")
         self.joint_rows: dict[int, tuple] = {}
+        # the value each joint slider last showed, as the server set it or as a client's
+        # edit was taken: a slider holding anything else has a client's edit on its way
+        self._shown: dict[int, float] = {}
         self.param_rows: dict[str, tuple] = {}
         self.param_dd = None
         self._param_widgets: list = []
@@ -114,6 +117,7 @@ class Panels:
                 slider.on_update(lambda e, qi=qi, s=slider, d=driven, k=scale: self._on_joint(e, qi, s, d, k))
                 driven.on_update(lambda e, qi=qi, s=slider, d=driven, k=scale: self._on_driven(e, qi, s, d, k))
                 self.joint_rows[qi] = (slider, driven, scale)
+                self._shown[qi] = slider.value
         self._build_param_dialog()
 
     def _build_param_dialog(self) -> None:
@@ -161,7 +165,9 @@ class Panels:
         # dragging a joint value is forward kinematics: hold it, let the gizmo link go
         self.app.release_target()
         driven.value = True
-        self.app.loop.drive(qi, slider.value / scale)
+        value = slider.value
+        self._shown[qi] = value  # taken: the sliders follow the robot again
+        self.app.loop.drive(qi, value / scale)
 
     def _on_driven(self, event, qi, slider, driven, scale) -> None:
         if not _from_user(event):
@@ -217,10 +223,14 @@ class Panels:
     def refresh(self, q: np.ndarray, sigma_min: float) -> None:
         """A few times a second: joint sliders follow the drawn robot, status line."""
         for qi, (slider, _driven, scale) in self.joint_rows.items():
-            if qi < len(q):
+            if qi < len(q) and slider.value == self._shown.get(qi):
+                # (a slider a client has just set is left alone: its callback, on viser's
+                # thread pool, reads the value and may not have run yet; overwriting it
+                # here drove the joint back to where it was)
                 value = float(np.clip(q[qi] * scale, slider.min, slider.max))
                 if abs(value - slider.value) > 0.05:
                     slider.value = round(value, 1)
+                    self._shown[qi] = slider.value
         loop, scene = self.app.loop.meter.summary(), self.app.scene_meter.summary()
         sig = "n/a" if not np.isfinite(sigma_min) else f"{sigma_min:.4f}"
         self.status_md.content = (
