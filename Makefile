@@ -19,7 +19,7 @@ export CINEGEN_BUILD_DIR := $(HOST_BUILD)
 TEST_STEPS :=
 BENCH_TARGETS :=
 
-.PHONY: help venv native demo test check-tools audit-packages pytest ctest clean distclean $(BENCH_TARGETS)
+.PHONY: help venv native demo test check-tools audit-packages timing-loop pytest ctest clean distclean $(BENCH_TARGETS)
 
 help:
 	@echo "make demo    run the main job on the simulated device"
@@ -28,6 +28,7 @@ help:
 	@echo "make hil     hardware-in-the-loop suite (DEVICE=URL for a real device)"
 	@echo "make mutate  mutation testing of the safety-critical modules, table in docs/mutation.md"
 	@echo "make audit-packages   before a release: system packages .ci/run does not install"
+	@echo "make timing-loop      before a release: the timing-sensitive tests 20 times beside 2 busy processes"
 	@echo "make bench-fw | bench-sim | bench-raff | bench-host | bench-ui | bench-ui-fault | bench-teleop-net   benchmarks, tables in docs/"
 
 # --- Python: uv from PyPI, the environment from uv.lock --------------------------------
@@ -72,6 +73,14 @@ audit-packages:
 	@out=$$("$(CI_PACKAGES_AUDIT)" .ci/run) && echo "$$out" && \
 	  if echo "$$out" | grep -q '^  '; then echo "audit-packages: put each package above that the build" \
 	    "or a test uses on .ci/run's apt line; uninstall the others and rerun the tests"; exit 1; fi
+
+# Before a release, and after a change to a real-time path: the timing-sensitive tests
+# (marker `timing`, the HIL suite on the simulator and on QEMU) LOOPS times beside LOAD busy
+# processes; a failure is a flake to fix at its cause. Table in docs/getting-started.md.
+LOOPS ?= 20
+LOAD ?= 2
+timing-loop: native arm-images
+	$(PY) .ci/timing_loop.py --loops $(LOOPS) --load $(LOAD) --doc docs/getting-started.md
 
 ctest: native
 	ctest --test-dir $(HOST_BUILD) --output-on-failure --no-tests=error

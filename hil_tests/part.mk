@@ -13,6 +13,16 @@ hil: native $(if $(filter qemu,$(TARGET)),arm-images)
 
 TEST_STEPS += hil
 
+# The same suite against the ARM image in QEMU, in `make test` too: what QEMU runs is the
+# firmware as the MCU builds it, and its slow UART finds what the simulator's link does not.
+.PHONY: hil-qemu
+hil-qemu: native arm-images
+	@mkdir -p $(HIL_REPORTS)
+	$(PYTEST) hil_tests -q -p no:cacheprovider --target qemu \
+	    --junitxml=$(HIL_REPORTS)/junit-qemu.xml --hil-summary=$(HIL_REPORTS)/summary-qemu.md
+
+TEST_STEPS += hil-qemu
+
 # One command to start the QEMU image (bootloader + factory image) and serve its UART
 # as a device URL until Ctrl-C; QEMU_DIR=folder keeps its flash file there.
 .PHONY: qemu

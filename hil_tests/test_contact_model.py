@@ -11,6 +11,7 @@ from test_stream_and_safety import RawStates, _armed
 
 requires = pytest.mark.requires
 FADE = 0.020  # s, CG_CONTACT_FADE_S
+K = 3000.0  # N/m: the floor of the expiry case
 
 
 @requires("physics")
@@ -22,17 +23,21 @@ def test_a_model_no_longer_refreshed_holds_for_its_validity_then_fades_without_a
     device_wait(device, 0.2)
     assert device.state.applied_force is not None, "needs the FD/serial state (applied force)"
     gravity = float(device.state.applied_force[2])
-    device.set_floor(float(device.get_position()[2]) + 0.002, stiffness=3000.0)
+    floor_z = float(device.get_position()[2]) + 0.002
+    device.set_floor(floor_z, stiffness=K)
     device_wait(device, 0.3)
     held = float(device.state.applied_force[2]) - gravity
-    assert held > 0.5, (held, device.faults.names)
+    # the platform settles where the hand balances the floor (static friction holds it
+    # anywhere in a band): the law is checked at the depth the device itself reports
+    law = K * (floor_z - float(device.get_position()[2]))
+    assert held > 0.2 and abs(held - law) < 0.02 * law + 0.05, (held, law, device.faults.names)
     validity = device._contact_validity()
     contact_id = codec.frame_id("host_contact_fd", device.node_id, 0)
     last = {}
 
     def on_frame(frame_id, data, t, sent):
         if sent and frame_id == contact_id:
-            last["device_time"] = device.state.device_time
+            last["wrench_seq"] = device._seq  # the wrench sent just before this model frame
 
     device.raw_listeners.append(on_frame)
     with RawStates(device) as rec:
@@ -41,18 +46,27 @@ def test_a_model_no_longer_refreshed_holds_for_its_validity_then_fades_without_a
         device_wait(device, validity + FADE + 0.1)
     device.raw_listeners.remove(on_frame)
     rows = rec.array()
-    t = rows[:, 1] - last["device_time"]  # device time since the last model frame went out
+    # When the last model frame reached the device, on its clock: frames arrive in order,
+    # so after the state echoing the wrench sent before it, and by the one echoing the
+    # next wrench (on QEMU's slow UART that is tens of ms after it was sent; on the
+    # simulator a tick or two).
+    echo = (rows[:, 3].astype(int) - last["wrench_seq"]) % 65536
+    echo = np.where(echo > 32768, echo - 65536, echo)
+    assert (echo >= 1).any(), "a wrench sent after the last model frame was echoed"
+    arrived_after = float(rows[np.argmax(echo >= 0), 1])
+    arrived_by = float(rows[np.argmax(echo >= 1), 1])
+    t_lo, t_hi = rows[:, 1] - arrived_after, rows[:, 1] - arrived_by
     f = rows[:, 4] - gravity
-    # the frame reaches the device within a tick or two of the state that preceded it
-    before = (t > 0.005) & (t < validity - 0.003)
-    after = t > validity + FADE + 0.003
-    t_gone = float(t[np.argmax(after)]) if after.any() else float("nan")
-    metric("contact force gone after the last model frame",
-           f"by {t_gone * 1e3:.0f} ms (validity {validity * 1e3:.0f} ms + fade {FADE * 1e3:.0f} ms)")
+    before = (t_hi > 0.002) & (t_lo < validity - 0.003)
+    after = t_hi > validity + FADE + 0.003
+    t_gone = float(t_hi[np.argmax(after)]) if after.any() else float("nan")
+    metric("contact force gone after the last model frame reached the device",
+           f"by {t_gone * 1e3:.0f} ms (validity {validity * 1e3:.0f} ms + fade {FADE * 1e3:.0f} ms; "
+           f"arrival known to {(arrived_by - arrived_after) * 1e3:.0f} ms)")
     assert before.any() and after.any()
     assert np.all(np.abs(f[before] - held) < 0.1 * held + 0.05), "full contact force within the validity"
     assert np.all(np.abs(f[after]) < 0.05), "faded out"
-    assert np.all(np.diff(f[(t >= validity - 0.003) & (t <= validity + FADE + 0.003)]) <= held / 10 + 0.05)
+    assert np.all(np.diff(f[(t_lo >= validity - 0.003) & (t_hi <= validity + FADE + 0.003)]) <= held / 10 + 0.05)
     assert device.device_state == "forces_enabled" and "heartbeat_timeout" not in device.faults.names
 
 

@@ -23,6 +23,9 @@ import numpy as np
 
 PID_MOVING_MASS = 400  # firmware parameter `moving_mass`: calibrated mass for gravity compensation (kg)
 GEOMETRY_IDS = (100, 101, 102, 103, 104, 105, 106)  # base/platform radius, upper arm, forearm, leg angles
+# wrenches sent that the device's echo may lag behind before a contact-model refresh waits
+# (one in flight plus one on the wire: a link that keeps up never lags more)
+LINK_BEHIND_WRENCHES = 2
 MOVE_GAINS = (200.0, 8.0)  # N/m, N*s/m: 1 cm error -> 2 N, well damped on the 0.2 kg platform
 
 
@@ -217,6 +220,12 @@ class SdkApi:
             return
         period = cm.PERIOD_TICKS["classic" if getattr(self, "_fd", None) is False else "fd"]
         if self._contact_tick is not None and (state.seq - self._contact_tick) % 65536 < period:
+            return
+        if (self._seq - state.wrench_seq) % 65536 > LINK_BEHIND_WRENCHES:
+            # the device has not caught up with our wrenches (a link slower than what we
+            # send, e.g. QEMU's UART): a refresh would queue behind them and arrive late;
+            # the next state decides again, and a model left unrefreshed fades (safe)
+            self.stats.refresh_deferred += 1
             return
         slots = sorted(model)
         self._contact_next = (self._contact_next + 1) % len(slots)

@@ -79,6 +79,7 @@ class LinkStatistics:
     reconnects: int = 0
     decode_errors: int = 0
     coalesced: int = 0  # states replaced by a newer one before the listeners ran (late host)
+    refresh_deferred: int = 0  # contact-model refreshes held back while the link was behind
     # the longest this host went without sending a frame (s) since `clear_send_gap()`: the
     # firmware drops forces after its heartbeat timeout (50 ms) of silence
     send_gap_max: float = 0.0
@@ -163,6 +164,7 @@ class LinkStatistics:
             "reconnects": self.reconnects,
             "decode_errors": self.decode_errors,
             "coalesced": self.coalesced,
+            "refresh_deferred": self.refresh_deferred,
             "send_gap_max_s": self.send_gap_max,
             "arrival_gap_max_s": self.arrival_gap_max,
         }

@@ -29,7 +29,7 @@ from cinegen import raff
 
 # a hang guard, not a bound: on the virtual clock the wall time is what CPU the machine
 # gives (both cases 38-45 s at load 8-11; the first over 120 s at load 22 on 2 cores)
-pytestmark = [pytest.mark.timeout(400), pytest.mark.needs_sim]
+pytestmark = [pytest.mark.timeout(400), pytest.mark.needs_sim, pytest.mark.timing]
 
 BALL_CENTRE = np.array([0.450, 0.350, -0.150])  # raff/examples/workcell.raff: ball r = 80 mm
 BALL_RADIUS = 0.080

@@ -16,7 +16,7 @@ import pytest
 
 from cinegen import raff
 
-pytestmark = [pytest.mark.timeout(400), pytest.mark.needs_sim]
+pytestmark = [pytest.mark.timeout(400), pytest.mark.needs_sim, pytest.mark.timing]
 
 VIRTUAL_SIM = "sim:demo-operator-{}?clock=virtual&transport=serial&hand=hold"
 _names = itertools.count()

@@ -3,6 +3,7 @@ host builds (decoded back through the DBC), bad input, and on the simulator a fl
 firmware renders, checked against the plant's ground truth (hand force vs k x depth)."""
 
 import time
+from types import SimpleNamespace
 
 import pytest
 
@@ -192,8 +193,6 @@ def test_stage_5_planes_become_device_primitives_that_render_the_same_force():
 def test_device_contact_on_a_protocol_2_device_is_refused_in_one_line():
     """A v2 device cannot render the model: the session would drop the wall from the
     wrench and nobody would render it. start() says so instead."""
-    from types import SimpleNamespace
-
     from cinegen.teleop import TeleopError, TeleopSession, TeleopSettings
     from cinegen.teleop.testing import ArmRobot
 
@@ -230,3 +229,34 @@ def test_set_contact_model_sends_a_new_slot_and_a_cleared_one_at_once_a_changed_
     with pytest.raises(cm.ContactModelError, match="slot 4 is outside 0..3") as err:
         dev.set_contact_model({4: ball})
     assert "\n" not in str(err.value) and list(dev.contact_model()) == [1]
+
+
+def test_a_refresh_waits_while_the_device_lags_behind_our_wrenches_by_more_than_the_limit():
+    """A link slower than what the host sends (QEMU's UART carries ~230 wrench frames a
+    second) must not queue model refreshes behind the wrenches: at exactly
+    LINK_BEHIND_WRENCHES unechoed wrenches the refresh goes out, one more and it waits
+    (counted), and it goes out again once the echo catches up."""
+    from cinegen.device.sdk import LINK_BEHIND_WRENCHES, SdkApi
+    from cinegen.device.state import LinkStatistics
+
+    class Dev(SdkApi):
+        def __init__(self):
+            self.sent, self.stats, self._seq, self._state = [], LinkStatistics(), 500, None
+
+        def _send(self, name, signals):
+            self.sent.append(_decode(name, signals))
+
+    dev = Dev()
+    dev._contact = {0: cm.Plane((0.0, 0.0, -0.19), (0.0, 0.0, 1.0), 5000.0)}
+    period = cm.PERIOD_TICKS["fd"]
+
+    def state(tick, lag):
+        return SimpleNamespace(seq=tick, state="forces_enabled", wrench_seq=(dev._seq - lag) % 65536)
+
+    dev._refresh_contact(state(0, LINK_BEHIND_WRENCHES))
+    assert len(dev.sent) == 1 and dev.stats.refresh_deferred == 0
+    dev._refresh_contact(state(period, LINK_BEHIND_WRENCHES + 1))
+    assert len(dev.sent) == 1 and dev.stats.refresh_deferred == 1
+    dev._seq = 3  # the echo compared across the 16-bit wrap
+    dev._refresh_contact(state(period + 1, LINK_BEHIND_WRENCHES))
+    assert len(dev.sent) == 2 and dev.stats.refresh_deferred == 1

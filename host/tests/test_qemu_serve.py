@@ -15,8 +15,9 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "hil_tests"))
 from targets import qemu_images  # noqa: E402
 
-pytestmark = pytest.mark.skipif(shutil.which("qemu-system-arm") is None or qemu_images() is None,
-                                reason="qemu-system-arm or the an386 images missing (make arm-images)")
+pytestmark = [pytest.mark.skipif(shutil.which("qemu-system-arm") is None or qemu_images() is None,
+                                 reason="qemu-system-arm or the an386 images missing (make arm-images)"),
+              pytest.mark.timing]
 
 
 def test_one_command_serves_the_qemu_image_until_ctrl_c(tmp_path):

@@ -15,6 +15,7 @@ from cinegen.cli import main
 from cinegen.protocol import codec
 from cinegen.teleop.recording import load_task
 
+pytestmark = pytest.mark.timing
 
 
 def test_bad_input_is_one_clear_line_and_exit_1(tmp_path, capsys):

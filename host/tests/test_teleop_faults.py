@@ -19,7 +19,7 @@ from cinegen.haptics.mapping import MappingSettings
 from cinegen.teleop import TeleopSession, TeleopSettings
 from cinegen.teleop.testing import ArmRobot
 
-pytestmark = [pytest.mark.needs_sim, pytest.mark.timeout(300)]
+pytestmark = [pytest.mark.needs_sim, pytest.mark.timeout(300), pytest.mark.timing]
 
 
 def wait_virtual(link, seconds, wall_timeout=60.0):

@@ -23,6 +23,8 @@ import pytest
 from cinegen import raff
 from cinegen.teleop.robot_side import RobotCommand, RobotStatus
 
+pytestmark = pytest.mark.timing
+
 ROBOT_FILE = raff.example("industrial_6r")
 CINEGEN = [sys.executable, "-m", "cinegen.cli"]
 

@@ -25,6 +25,8 @@ from cinegen import raff
 from cinegen.teleop.net.fade import FeedbackFade
 from cinegen.teleop.net.fake_zenoh import FakeSession, Sample
 
+pytestmark = pytest.mark.timing
+
 ROBOT_FILE = raff.example("industrial_6r")
 CINEGEN = [sys.executable, "-m", "cinegen.cli"]
 

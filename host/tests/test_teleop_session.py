@@ -13,6 +13,8 @@ from cinegen.teleop import HandSample, TeleopSession, TeleopSettings
 
 from cinegen.teleop.testing import ArmRobot, Obstacle
 
+pytestmark = pytest.mark.timing
+
 ANCHOR = np.array([0.0, 0.0, -0.15])
 
 

@@ -14,7 +14,7 @@ from cinegen.haptics.mapping import MappingSettings
 from cinegen.teleop import TeleopSession, TeleopSettings
 from cinegen.teleop.testing import ArmRobot, Obstacle
 
-pytestmark = pytest.mark.needs_sim
+pytestmark = [pytest.mark.needs_sim, pytest.mark.timing]
 
 
 def wait_virtual(link, seconds, wall_timeout=30.0):

@@ -104,6 +104,7 @@ def test_scene_loads_and_the_screenshot_shows_the_robot(chromium, ur5_app):
     assert page.get_by_text("Attach to link").count() >= 1  # the side panel is there
 
 
+@pytest.mark.timing
 def test_dragging_the_gizmo_in_the_page_moves_the_robot(chromium, ur5_app):
     from cinegen.ui.browser import drag, open_page, project, set_camera
 
@@ -388,6 +389,7 @@ def test_recording_from_the_page_exports_the_joint_trajectory_that_was_driven(ch
         app.stop()
 
 
+@pytest.mark.timing
 def test_a_teleop_session_feeds_the_scene_and_the_hand_gizmo_drives_it(chromium, arm5):
     teleop = pytest.importorskip("cinegen.teleop.session")
     from cinegen.ui.browser import open_page, set_camera

@@ -20,6 +20,7 @@ pytestmark = [
     pytest.mark.skipif(chromium_missing_reason() is not None, reason=str(chromium_missing_reason())),
     pytest.mark.needs_sim,
     pytest.mark.timeout(900),
+    pytest.mark.timing,
 ]
 
 REPO = Path(__file__).resolve().parents[2]

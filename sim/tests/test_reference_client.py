@@ -23,6 +23,8 @@ sys.path.insert(0, str(ROOT / "hil_tests"))
 from serve_qemu import served  # noqa: E402
 from targets import qemu_images  # noqa: E402
 
+pytestmark = pytest.mark.timing
+
 
 def test_the_reference_client_uses_only_pyserial_cantools_and_the_standard_library():
     tree = ast.parse(CLIENT.read_text(encoding="utf-8"))
