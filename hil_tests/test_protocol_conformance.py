@@ -8,7 +8,7 @@ import pytest
 
 from cinegen import protocol
 from cinegen.protocol import codec, framing
-from conftest import wait_for
+from conftest import device_wait, wait_for
 
 requires = pytest.mark.requires
 
@@ -94,7 +94,7 @@ def test_a_host_of_another_protocol_version_is_refused_and_cannot_command(device
     device.raw_listeners.append(on_frame)
     send("host_heartbeat", {"protocol_version": wrong, "host_state": 2, "uptime": 1.0})
     assert wait_for(lambda: to_tool, 0.5)
-    time.sleep(0.1)
+    device_wait(device, 0.1)  # (on the device's clock: QEMU under load runs slower than the wall)
     assert [(m.name, int(m.signals["result"])) for m in to_tool] == [("dev_cmd_status", result["version_mismatch"])]
     assert int(to_tool[0].signals["detail"]) == protocol.PROTOCOL_VERSION  # it says what it speaks
     # nothing that host sends afterwards is obeyed or answered
@@ -102,7 +102,7 @@ def test_a_host_of_another_protocol_version_is_refused_and_cannot_command(device
     t_before = device.state.device_time
     send("host_param_req", {"op": 0, "value_type": 0, "param_id": 1, "value_u32": 0})
     send("host_mode_cmd", {"mode": 4, "confirm_key": 0x5AFE})  # reset
-    time.sleep(0.3)
+    device_wait(device, 0.3)
     assert to_tool == []
     assert device.state.device_time > t_before  # no reset happened
     assert "version_mismatch" in device.faults.names
@@ -139,7 +139,7 @@ def test_malformed_and_unknown_frames_are_dropped_and_counted(target, device):
         raw = bytearray(clear)
         raw[3] ^= 0x10
         port.write(bytes(raw))
-        time.sleep(0.2)
+        device_wait(device, 0.2)
         assert "bad_command" in device.faults.names, "a corrupted fault clear was obeyed"
         # the same frame intact clears it (so the check above can fail)
         port.write(clear)
@@ -150,6 +150,6 @@ def test_malformed_and_unknown_frames_are_dropped_and_counted(target, device):
         assert after["state_name"] != "fault"
     # the device keeps streaming
     s0 = device.state.seq
-    time.sleep(0.1)
-    assert (device.state.seq - s0) % 65536 > 50
+    device_wait(device, 0.1)
+    assert (device.state.seq - s0) % 65536 >= 95  # 100 ticks of its own clock, a few lost at most
     assert np.all(np.isfinite(device.get_position()))

@@ -221,10 +221,12 @@ class SdkApi:
         period = cm.PERIOD_TICKS["classic" if getattr(self, "_fd", None) is False else "fd"]
         if self._contact_tick is not None and (state.seq - self._contact_tick) % 65536 < period:
             return
-        if (self._seq - state.wrench_seq) % 65536 > LINK_BEHIND_WRENCHES:
+        if self._contact_tick is not None and (self._seq - state.wrench_seq) % 65536 > LINK_BEHIND_WRENCHES \
+                and (state.seq - self._contact_tick) % 65536 < 500.0 * self._contact_validity():
             # the device has not caught up with our wrenches (a link slower than what we
-            # send, e.g. QEMU's UART): a refresh would queue behind them and arrive late;
-            # the next state decides again, and a model left unrefreshed fades (safe)
+            # send, e.g. QEMU's UART): a refresh now would queue behind them. It waits, but
+            # never past half the model's validity (in ticks), so the wait alone cannot let
+            # the model expire, and a slow link gets a refresh every half validity
             self.stats.refresh_deferred += 1
             return
         slots = sorted(model)

@@ -231,11 +231,12 @@ def test_set_contact_model_sends_a_new_slot_and_a_cleared_one_at_once_a_changed_
     assert "\n" not in str(err.value) and list(dev.contact_model()) == [1]
 
 
-def test_a_refresh_waits_while_the_device_lags_behind_our_wrenches_by_more_than_the_limit():
+def test_a_refresh_waits_while_the_device_lags_behind_our_wrenches_but_never_past_half_its_validity():
     """A link slower than what the host sends (QEMU's UART carries ~230 wrench frames a
     second) must not queue model refreshes behind the wrenches: at exactly
     LINK_BEHIND_WRENCHES unechoed wrenches the refresh goes out, one more and it waits
-    (counted), and it goes out again once the echo catches up."""
+    (counted); a wait reaches half the model's validity at most, so the model never
+    expires for it; and a caught-up echo sends it again at the model's period."""
     from cinegen.device.sdk import LINK_BEHIND_WRENCHES, SdkApi
     from cinegen.device.state import LinkStatistics
 
@@ -249,14 +250,22 @@ def test_a_refresh_waits_while_the_device_lags_behind_our_wrenches_by_more_than_
     dev = Dev()
     dev._contact = {0: cm.Plane((0.0, 0.0, -0.19), (0.0, 0.0, 1.0), 5000.0)}
     period = cm.PERIOD_TICKS["fd"]
+    half = 500.0 * dev._contact_validity()  # ticks (1 kHz): 22.5 for the 45 ms default
+    assert half == pytest.approx(1e3 * cm.DEFAULT_VALIDITY / 2)
 
-    def state(tick, lag):
-        return SimpleNamespace(seq=tick, state="forces_enabled", wrench_seq=(dev._seq - lag) % 65536)
+    def refresh(tick, lag):
+        dev._refresh_contact(SimpleNamespace(seq=tick % 65536, state="forces_enabled",
+                                             wrench_seq=(dev._seq - lag) % 65536))
+        return len(dev.sent), dev.stats.refresh_deferred
 
-    dev._refresh_contact(state(0, LINK_BEHIND_WRENCHES))
-    assert len(dev.sent) == 1 and dev.stats.refresh_deferred == 0
-    dev._refresh_contact(state(period, LINK_BEHIND_WRENCHES + 1))
-    assert len(dev.sent) == 1 and dev.stats.refresh_deferred == 1
+    assert refresh(0, LINK_BEHIND_WRENCHES + 5) == (1, 0)  # the first one always goes
+    assert refresh(period, LINK_BEHIND_WRENCHES) == (2, 0)
+    last = period
+    assert refresh(last + period, LINK_BEHIND_WRENCHES + 1) == (2, 1)
+    assert refresh(last + int(half), LINK_BEHIND_WRENCHES + 1) == (2, 2)  # 22 < 22.5 ticks
+    assert refresh(last + int(half) + 1, LINK_BEHIND_WRENCHES + 1) == (3, 2)  # due: sent anyway
+    last += int(half) + 1
     dev._seq = 3  # the echo compared across the 16-bit wrap
-    dev._refresh_contact(state(period + 1, LINK_BEHIND_WRENCHES))
-    assert len(dev.sent) == 2 and dev.stats.refresh_deferred == 1
+    assert refresh(last + period, LINK_BEHIND_WRENCHES) == (4, 2)
+    assert refresh(65530, LINK_BEHIND_WRENCHES) == (5, 2)
+    assert refresh(65530 + int(half) + 1, LINK_BEHIND_WRENCHES + 1) == (6, 2)  # due across the tick wrap
