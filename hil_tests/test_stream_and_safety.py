@@ -142,6 +142,10 @@ def test_silent_host_ramps_the_force_to_zero_within_the_firmware_spec(target, de
     rows = rec.array()
     wseq, fz, t_dev = rows[:, 3], rows[:, 4], rows[:, 1]
     assert wseq[-1] == last_seq, "the last command reached the device"
+    # a host starved between its last repeat and its last command (c21: load 7) is silent
+    # for longer than the timeout before it: the device's account up to that command's
+    # arrival shows the gap, and the firmware was right to drop the force then
+    _skip_if_the_host_fell_silent(target, device, rows[:int(np.argmax(wseq == last_seq)) + 1], timeout)
     # the device's own account: its first state echoing that command is the tick that
     # received it, the origin of its timeout
     t = t_dev - t_dev[np.argmax(wseq == last_seq)]

@@ -15,6 +15,7 @@ import cantools
 import serial
 
 IDLE, CALIBRATING, READY, FORCES = 1, 2, 3, 4   # DeviceState values
+WRENCH_PERIOD = 0.010  # s of device time between wrench commands (docs/protocol.md, bring-up 4)
 
 
 def crc16(data):  # CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF, no reflection
@@ -52,7 +53,7 @@ class Device:
         self.db = cantools.database.load_file(dbc)
         self.protocol = int(self.db.dbc.attributes["CgProtocolVersion"].value)
         self.rx, self.state, self.version = b"", None, None  # state: the last dev_state_fd, decoded
-        self.next_hb = 0.0
+        self.next_hb, self.sent = 0.0, None  # sent: (force, device-time slot) of the last wrench
 
     def send(self, name, signals):
         msg = self.db.get_message_by_name(name)
@@ -87,17 +88,17 @@ class Device:
                 self.version = sig["protocol_version"]
 
     def run(self, seconds, force_z=None, holding=False):
-        """Poll for `seconds`; with force_z, answer each new state with host_wrench_fd."""
-        end, seq = time.monotonic() + seconds, None
+        """Poll for `seconds`; with force_z, send host_wrench_fd once a WRENCH_PERIOD of device time."""
+        end = time.monotonic() + seconds
         while time.monotonic() < end:
             self.poll()
             if holding and self.state["state"] != FORCES:  # a fault turned the forces off: say so
                 sys.exit(f"minimal_client: the device left forces_enabled while holding: {self.state}")
-            if force_z is not None and self.state is not None and self.state["seq"] != seq:
-                seq = self.state["seq"]
-                self.send("host_wrench_fd", {"force_x": 0, "force_y": 0, "force_z": force_z,
-                                             "torque_x": 0, "torque_y": 0, "torque_z": 0,
-                                             "seq": 0, "echo_seq": 0})
+            slot = self.state and (force_z, self.state["timestamp"] // WRENCH_PERIOD)  # a new force at once
+            if force_z is not None and slot and slot != self.sent:
+                self.sent = slot
+                self.send("host_wrench_fd", dict(force_x=0, force_y=0, force_z=force_z, torque_x=0,
+                                                 torque_y=0, torque_z=0, seq=0, echo_seq=0))
             time.sleep(0.001)
 
     def wait_state(self, states, timeout, force_z=None):
@@ -106,8 +107,7 @@ class Device:
             self.run(0.01, force_z)  # (and the 10 Hz dev_heartbeat seen: it names the protocol)
             if self.state is not None and self.state["state"] in states and self.version is not None:
                 return
-        sys.exit(f"minimal_client: device state {self.state and self.state['state']}, "
-                 f"wanted {states} within {timeout} s")
+        sys.exit(f"minimal_client: device state {self.state and self.state['state']}, wanted {states} in {timeout} s")
 
 
 def main():
