@@ -13,6 +13,8 @@ snapshot at its frame rate.
     teleop.prepare()            # calibrate, wait for a still handle: its position
     teleop.start()              # forces on, the loop runs in the child
     teleop.snapshot()           # TeleopSnapshot, as TeleopSession.snapshot()
+    teleop.wait_for_change("forces_enabled", 1 / 60)   # True at once when the device's state
+                                # changes (e.g. into a fault), False after the timeout
     teleop.status()             # device state, faults, link statistics (largest send gap)
     teleop.stop()               # forces off, device closed, child gone
 """
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import threading
 import time
 
 import numpy as np
@@ -107,6 +110,19 @@ class TeleopProcess:
                 raise
             return None  # stopped meanwhile (a snapshot queued behind "stop" finds the child gone)
 
+    def wait_for_change(self, seen: str | None, timeout: float) -> bool:
+        """Block until the session's snapshot shows a device state other than `seen` (True)
+        or `timeout` s pass (False): a UI polling at its frame rate learns of a fault as it
+        happens, not up to a frame later. Other requests wait behind it (one at a time)."""
+        if self._stopping or not self._worker.is_alive():
+            return False
+        try:
+            return bool(self._worker.request("wait_change", seen, float(timeout)))
+        except CinegenError:
+            if self._worker.is_alive() and not self._stopping:
+                raise
+            return False
+
     def status(self) -> dict:
         """{"device_state", "faults", "stats" (the client's link statistics), "loop" (the
         session's tick meter: `RateMeter.summary()`), "scheduling"}."""
@@ -140,6 +156,8 @@ class _Child:
     def __init__(self):
         self.device = self.session = None
         self.scheduling = "normal"
+        self._changed = threading.Condition()  # notified by the device's reader on a new state name
+        self._device_state: str | None = None
 
     def handle(self, msg):
         op, args = msg[0], msg[1:]
@@ -157,6 +175,8 @@ class _Child:
             return True
         if op == "snapshot":
             return self.session.snapshot()
+        if op == "wait_change":
+            return self.wait_change(*args)
         if op == "status":
             return self.status()
         if op == "clear_stats":
@@ -181,6 +201,29 @@ class _Child:
         self.device = Device.open(url, handshake_timeout=5.0)
         self.session = TeleopSession(world.robots[robot_id], self.device, obstacles=world.obstacles,
                                      settings=settings or TeleopSettings())
+        self.device.add_listener(self._on_state)
+        return True
+
+    def _on_state(self, state) -> None:
+        """In the device's reader thread (the haptic path): only a change of state name
+        wakes a waiting request."""
+        if state.state != self._device_state:
+            with self._changed:
+                self._device_state = state.state
+                self._changed.notify_all()
+
+    def wait_change(self, seen, timeout: float) -> bool:
+        """Sleep (no interpreter lock held) until the device's state is not `seen`, then
+        until the session's snapshot shows it: its tick runs after this listener, within
+        a device tick or two."""
+        with self._changed:
+            if not self._changed.wait_for(lambda: self._device_state not in (None, seen), timeout):
+                return False
+        for _ in range(50):
+            snap = self.session.snapshot() if self.session is not None else None
+            if snap is not None and snap.device_state != seen:
+                break
+            time.sleep(0.0005)
         return True
 
     def status(self) -> dict:

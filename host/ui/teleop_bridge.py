@@ -4,7 +4,8 @@
     bridge = TeleopBridge(app, session, hand=sim.set_hand_target).start()
 
 - every scene frame (and at once when the device's state changes, e.g. into a fault:
-  a listener on a device in this process wakes the bridge) the bridge copies
+  a listener on a device in this process wakes the bridge; a session in a process of its
+  own answers `wait_for_change` at the change) the bridge copies
   `session.snapshot().to_ui_frame()` into `app.feed(...)`: the robot shows the session's configuration, the reaction-force arrow,
   contacts, sigma_min and the device twin with its force;
 - the hand gizmo sits on the twin (device frame); moving it calls `hand(position)`
@@ -136,8 +137,16 @@ class TeleopBridge:
 
     def _run(self) -> None:
         period = 1.0 / self.rate
+        # a session in a process of its own (TeleopProcess) cannot set our event: it holds
+        # the snapshot request until its device's state changes, or a frame has passed
+        wait_in_session = getattr(self.session, "wait_for_change", None)
         while not self._stop.is_set():
+            shown = self._pumped_state
             self.pump()
+            if wait_in_session is not None and self._pumped_state is not None:
+                if self._pumped_state == shown:  # (a change just shown: look again at once)
+                    wait_in_session(self._pumped_state, period)
+                continue
             if self._wake.wait(period):
                 self._wake.clear()
                 # the session's own listener (its fault gate) may run after ours: its
