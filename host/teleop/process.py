@@ -101,32 +101,32 @@ class TeleopProcess:
 
     def snapshot(self):
         """The session's latest TeleopSnapshot; None once stopped."""
-        if self._stopping or not self._worker.is_alive():
-            return None
-        try:
-            return self._worker.request("snapshot")
-        except CinegenError:
-            if self._worker.is_alive() and not self._stopping:
-                raise
-            return None  # stopped meanwhile (a snapshot queued behind "stop" finds the child gone)
+        return self._unless_stopped(None, "snapshot")
 
     def wait_for_change(self, seen: str | None, timeout: float) -> bool:
         """Block until the session's snapshot shows a device state other than `seen` (True)
         or `timeout` s pass (False): a UI polling at its frame rate learns of a fault as it
         happens, not up to a frame later. Other requests wait behind it (one at a time)."""
-        if self._stopping or not self._worker.is_alive():
-            return False
-        try:
-            return bool(self._worker.request("wait_change", seen, float(timeout)))
-        except CinegenError:
-            if self._worker.is_alive() and not self._stopping:
-                raise
-            return False
+        return bool(self._unless_stopped(False, "wait_change", seen, float(timeout)))
 
     def status(self) -> dict:
         """{"device_state", "faults", "stats" (the client's link statistics), "loop" (the
-        session's tick meter: `RateMeter.summary()`), "scheduling"}."""
-        return self._worker.request("status")
+        session's tick meter: `RateMeter.summary()`), "scheduling"}; once stopped, the
+        child's last status."""
+        return self._unless_stopped(None, "status") or dict(self.final_status or {})
+
+    def _unless_stopped(self, stopped, *msg):
+        """A UI's request: once the child is stopping or gone, `stopped` instead of an
+        error (a frame that asks while the forces go off, or that was queued behind "stop",
+        finds the child gone: the demo's Ctrl-C showed a traceback for it)."""
+        if self._stopping or not self._worker.is_alive():
+            return stopped
+        try:
+            return self._worker.request(*msg)
+        except CinegenError:
+            if self._worker.is_alive() and not self._stopping:
+                raise
+            return stopped
 
     def clear_stats(self) -> None:
         """Start a new window of the tick meter and of the largest send gap."""

@@ -7,7 +7,10 @@ from __future__ import annotations
 import threading
 from types import SimpleNamespace
 
-from cinegen.teleop.process import _Child
+import pytest
+
+from cinegen.errors import CinegenError
+from cinegen.teleop.process import TeleopProcess, _Child
 from cinegen.worker import Worker
 
 
@@ -63,3 +66,43 @@ def test_the_request_goes_through_the_worker_and_a_child_without_a_device_times_
         assert w.request("stop") is None
     finally:
         w.close()
+
+
+class _FailingWorker:
+    """A child whose request fails: it exits while asked (`exits`), or it lives on."""
+
+    def __init__(self, exits: bool):
+        self.alive, self.exits, self.requests = True, exits, []
+
+    def is_alive(self):
+        return self.alive
+
+    def request(self, *msg, timeout=None):
+        self.requests.append(msg[0])
+        self.alive = not self.exits
+        raise CinegenError("the teleop process is gone ([Errno 32] Broken pipe)" if self.exits else "refused")
+
+
+def _process(exits: bool) -> TeleopProcess:
+    proc = object.__new__(TeleopProcess)  # (its __init__ opens a device in a child)
+    proc._worker, proc._stopping, proc.final_status = _FailingWorker(exits), False, None
+    return proc
+
+
+def test_a_ui_asking_while_the_child_stops_gets_its_last_status_not_an_error():
+    """The demo's Ctrl-C turns the forces off while the bridge's frame asks for status
+    (seen once in the timing loop: a traceback in the demo's output)."""
+    proc = _process(exits=True)
+    assert proc.status() == {} and proc._worker.requests == ["status"]  # gone meanwhile
+    proc.final_status = {"device_state": "ready"}
+    assert proc.status() == {"device_state": "ready"} and proc.snapshot() is None
+    assert proc.wait_for_change("ready", 1.0) is False
+    assert proc._worker.requests == ["status"]  # nothing more was asked of a gone child
+
+
+def test_a_live_child_that_fails_a_request_is_still_an_error():
+    proc = _process(exits=False)
+    with pytest.raises(CinegenError, match="refused"):
+        proc.status()
+    with pytest.raises(CinegenError, match="refused"):
+        proc.wait_for_change("ready", 1.0)
