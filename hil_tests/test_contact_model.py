@@ -6,8 +6,8 @@ firmware's 20 ms, and no fault is raised. Device time only (conftest.device_wait
 import numpy as np
 import pytest
 
-from conftest import device_wait
-from test_stream_and_safety import RawStates, _armed
+from conftest import device_wait, device_wait_for
+from test_stream_and_safety import RawStates, _armed, _skip_if_the_host_fell_silent
 
 requires = pytest.mark.requires
 FADE = 0.020  # s, CG_CONTACT_FADE_S
@@ -24,8 +24,11 @@ def test_a_model_no_longer_refreshed_holds_for_its_validity_then_fades_without_a
     assert device.state.applied_force is not None, "needs the FD/serial state (applied force)"
     gravity = float(device.state.applied_force[2])
     floor_z = float(device.get_position()[2]) + 0.002
-    device.set_floor(floor_z, stiffness=K)
-    device_wait(device, 0.3)
+    timeout = device.read_param(420)  # heartbeat_timeout, s
+    with RawStates(device) as held_phase:
+        device.set_floor(floor_z, stiffness=K)
+        device_wait(device, 0.3)
+    _skip_if_the_host_fell_silent(target, device, held_phase.array(), timeout)
     held = float(device.state.applied_force[2]) - gravity
     # the platform settles where the hand balances the floor (static friction holds it
     # anywhere in a band): the law is checked at the depth the device itself reports
@@ -40,12 +43,20 @@ def test_a_model_no_longer_refreshed_holds_for_its_validity_then_fades_without_a
             last["wrench_seq"] = device._seq  # the wrench sent just before this model frame
 
     device.raw_listeners.append(on_frame)
+    def echoed_past_the_last_model_frame():
+        return 0 < (device.state.wrench_seq - last["wrench_seq"]) % 65536 < 32768
+
     with RawStates(device) as rec:
         device_wait(device, 0.05)
         device._refresh_contact = lambda state: None  # the model is no longer refreshed
+        # on a saturated link (QEMU's UART under load: 20 wrenches behind seen in c23) the
+        # last model frame arrives long after it was sent: wait for it on the device's clock
+        assert device_wait_for(device, echoed_past_the_last_model_frame, 5.0), \
+            f"the link did not deliver the last model frame in 5 s of device time ({device.stats.summary()})"
         device_wait(device, validity + FADE + 0.1)
     device.raw_listeners.remove(on_frame)
     rows = rec.array()
+    _skip_if_the_host_fell_silent(target, device, rows, timeout)
     # When the last model frame reached the device, on its clock: frames arrive in order,
     # so after the state echoing the wrench sent before it, and by the one echoing the
     # next wrench (on QEMU's slow UART that is tens of ms after it was sent; on the
