@@ -188,3 +188,32 @@ def test_the_force_arrows_violet_is_a_hue_no_other_scene_node_has():
         h, s = _hue(c)
         dh = min(abs(h - violet), 360.0 - abs(h - violet))
         assert s < 0.15 or dh >= 40.0, f"{name} {c}: hue {h:.0f} deg, {dh:.0f} deg from the force violet"
+
+
+def test_the_panels_kind_changes_only_once_the_banner_and_the_button_show_it():
+    """Another thread reads `kind` without the lock (the demo's tests, the fault-latency
+    bench): when it reads "fault", the banner and the clear button are already set."""
+    from types import SimpleNamespace
+
+    from cinegen.ui.device_panel import DevicePanel, DeviceReport
+
+    widgets = []
+
+    def widget(*args, **kwargs):
+        widgets.append(SimpleNamespace(content="", visible=kwargs.get("visible", True), on_click=lambda f: None))
+        return widgets[-1]
+
+    server = SimpleNamespace(gui=SimpleNamespace(add_html=widget, add_button=widget), flush=lambda: None)
+    seen = []
+
+    class Watched(DevicePanel):
+        def __setattr__(self, name, value):
+            if name == "kind" and hasattr(self, "banner"):
+                seen.append((value, "supply_undervoltage" in self.banner.content, self.resume_btn.visible))
+            super().__setattr__(name, value)
+
+    panel = Watched(server)
+    panel.on_resume = lambda: None
+    seen.clear()  # (its constructor starts at "none")
+    panel.show(DeviceReport(state="fault", faults=("supply_undervoltage",), halted="fault"))
+    assert seen == [("fault", True, True)]

@@ -131,9 +131,12 @@ class DevicePanel:
             self._shown, self._shown_errors, self._shown_at = content, errors, now
             changed = kind != self.kind
             if changed:  # (stamped before the push: viser's loop may send it at once)
-                self.kind, self.changed_at = kind, time.time()
+                self.changed_at = time.time()
             self.banner.content = content
             self.resume_btn.visible = kind == "fault" and self.on_resume is not None
+            # `kind` last: whoever reads it (another thread, unlocked) finds the banner and the
+            # button already set for it (a test saw "fault" with the button still hidden)
+            self.kind = kind
             if changed:
                 self._server.flush()  # a new state goes out now, not at the end of viser's 1/60 s window
 
