@@ -91,8 +91,10 @@ def _skip_if_the_host_fell_silent(target, device, rows, timeout):
 
 
 def _raw_states(device, seconds):
+    """`seconds` of the device's own time (c25: 2 s of wall time held only 62 states of a
+    QEMU starved by real-time processes beside it)."""
     with RawStates(device) as rec:
-        time.sleep(seconds)
+        device_wait(device, seconds)
     return rec.array()
 
 
