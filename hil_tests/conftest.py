@@ -13,13 +13,12 @@ hil_tests/reports/summary.md).
 from __future__ import annotations
 
 import os
-import shutil
 import time
 from pathlib import Path
 
 import pytest
 
-from targets import (TARGET_CAPABILITIES, Target, missing_reason, qemu_images, start_qemu, start_sim,
+from targets import (TARGET_CAPABILITIES, Target, missing_reason, qemu_missing_reason, start_qemu, start_sim,
                      start_sim_virtual)
 
 _METRICS: list[tuple[str, str, str]] = []  # (test, name, value)
@@ -61,10 +60,10 @@ def make_target(config, virtual: bool = False, workdir=None, **sim_kwargs) -> Ta
 def pytest_collection_modifyitems(config, items):
     name = _target_name(config)
     caps = TARGET_CAPABILITIES[name]
-    if name == "qemu" and (shutil.which("qemu-system-arm") is None or qemu_images() is None):
+    if name == "qemu" and qemu_missing_reason() is not None:
         # as the host's QEMU tests do: skipped with the reason here, and under CI=true
         # `make check-tools` has already failed the run
-        skip = pytest.mark.skip(reason="target qemu: qemu-system-arm or the an386 images missing (make arm-images)")
+        skip = pytest.mark.skip(reason=f"target qemu: {qemu_missing_reason()}")
         for item in items:
             item.add_marker(skip)
         return

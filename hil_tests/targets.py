@@ -175,6 +175,13 @@ def qemu_images() -> tuple[Path, list[Path]] | None:
     return (boot, slots) if boot.exists() and all(p.exists() for p in slots) else None
 
 
+def qemu_missing_reason() -> str | None:
+    """Why the QEMU target cannot run here (what to do), or None when it can."""
+    if shutil.which("qemu-system-arm") is None or qemu_images() is None:
+        return "qemu-system-arm or the an386 images missing (make arm-images)"
+    return None
+
+
 QEMU_BOARD = 71  # BOOT_AN386_BOARD_ID (firmware/boot/ports/qemu-an386/boot_an386_layout.h)
 QEMU_FACTORY_VERSION = "0.1.0"  # the version the factory programs into slot 0
 
@@ -201,11 +208,10 @@ def start_qemu(timing: tuple[str, ...] = QEMU_TIMING, workdir: str | Path | None
     from cinegen.flashing import build_image, parse_version
     from cinegen.flashing import qemu as an386
 
-    images = qemu_images()
-    if shutil.which("qemu-system-arm") is None or images is None:
-        raise RuntimeError("qemu-system-arm or the qemu-an386 bootloader / slot images are missing "
-                           "(make arm-images builds them)")
-    boot_elf, slot_elfs = images
+    why = qemu_missing_reason()
+    if why is not None:
+        raise RuntimeError(why)
+    boot_elf, slot_elfs = qemu_images()
     own_dir = workdir is None
     folder = Path(tempfile.mkdtemp(prefix="cinegen-hil-qemu-") if own_dir else workdir)
     factory = build_image(slot_elfs[0].read_bytes(), parse_version(QEMU_FACTORY_VERSION), QEMU_BOARD)

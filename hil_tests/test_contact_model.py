@@ -42,10 +42,10 @@ def test_a_model_no_longer_refreshed_holds_for_its_validity_then_fades_without_a
         if sent and frame_id == contact_id:
             last["wrench_seq"] = device._seq  # the wrench sent just before this model frame
 
-    device.raw_listeners.append(on_frame)
     def echoed_past_the_last_model_frame():
         return 0 < (device.state.wrench_seq - last["wrench_seq"]) % 65536 < 32768
 
+    device.raw_listeners.append(on_frame)
     with RawStates(device) as rec:
         device_wait(device, 0.05)
         device._refresh_contact = lambda state: None  # the model is no longer refreshed

@@ -219,16 +219,17 @@ class SdkApi:
         if not model or state.state not in ("forces_enabled", "calibration_drive"):
             return
         period = cm.PERIOD_TICKS["classic" if getattr(self, "_fd", None) is False else "fd"]
-        if self._contact_tick is not None and (state.seq - self._contact_tick) % 65536 < period:
-            return
-        if self._contact_tick is not None and (self._seq - state.wrench_seq) % 65536 > LINK_BEHIND_WRENCHES \
-                and (state.seq - self._contact_tick) % 65536 < 500.0 * self._contact_validity():
-            # the device has not caught up with our wrenches (a link slower than what we
-            # send, e.g. QEMU's UART): a refresh now would queue behind them. It waits, but
-            # never past half the model's validity (in ticks), so the wait alone cannot let
-            # the model expire, and a slow link gets a refresh every half validity
-            self.stats.refresh_deferred += 1
-            return
+        if self._contact_tick is not None:
+            since = (state.seq - self._contact_tick) % 65536  # ticks since the last model frame
+            if since < period:
+                return
+            if (self._seq - state.wrench_seq) % 65536 > LINK_BEHIND_WRENCHES and since < 500.0 * self._contact_validity():
+                # the device has not caught up with our wrenches (a link slower than what we
+                # send, e.g. QEMU's UART): a refresh now would queue behind them. It waits, but
+                # never past half the model's validity (in ticks), so the wait alone cannot let
+                # the model expire, and a slow link gets a refresh every half validity
+                self.stats.refresh_deferred += 1
+                return
         slots = sorted(model)
         self._contact_next = (self._contact_next + 1) % len(slots)
         slot = slots[self._contact_next]

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import struct
 import sys
 from pathlib import Path
@@ -20,10 +19,9 @@ from cinegen_cli import cinegen, one_clear_line
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "hil_tests"))
 from serve_qemu import served  # noqa: E402
-from targets import qemu_images  # noqa: E402
+from targets import qemu_missing_reason  # noqa: E402
 
-pytestmark = pytest.mark.skipif(shutil.which("qemu-system-arm") is None or qemu_images() is None,
-                                reason="qemu-system-arm or the an386 images missing (make arm-images)")
+pytestmark = pytest.mark.skipif(qemu_missing_reason() is not None, reason=str(qemu_missing_reason()))
 TABLE = {p["name"]: p for p in json.loads((ROOT / "firmware" / "core" / "cg_params.json").read_text())["parameters"]}
 
 

@@ -2,7 +2,6 @@
 as a device URL that `cinegen device info` answers on; Ctrl-C stops QEMU and exits 0."""
 
 import json
-import shutil
 import socket
 import signal
 import subprocess
@@ -13,10 +12,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "hil_tests"))
-from targets import qemu_images  # noqa: E402
+from targets import qemu_missing_reason  # noqa: E402
 
-pytestmark = [pytest.mark.skipif(shutil.which("qemu-system-arm") is None or qemu_images() is None,
-                                 reason="qemu-system-arm or the an386 images missing (make arm-images)"),
+pytestmark = [pytest.mark.skipif(qemu_missing_reason() is not None, reason=str(qemu_missing_reason())),
               pytest.mark.timing]
 
 

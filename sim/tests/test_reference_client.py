@@ -9,7 +9,6 @@ import ast
 import contextlib
 import json
 import re
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -21,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 CLIENT = ROOT / "docs" / "examples" / "minimal_client.py"
 sys.path.insert(0, str(ROOT / "hil_tests"))
 from serve_qemu import served  # noqa: E402
-from targets import qemu_images  # noqa: E402
+from targets import qemu_missing_reason  # noqa: E402
 
 pytestmark = pytest.mark.timing
 
@@ -112,8 +111,7 @@ def test_the_reference_client_stops_at_once_when_a_fault_ends_its_hold(cosim):
         assert 0.0 <= state["timestamp"] - t_inject < 0.05
 
 
-@pytest.mark.skipif(shutil.which("qemu-system-arm") is None or qemu_images() is None,
-                    reason="qemu-system-arm or the an386 images missing (make arm-images)")
+@pytest.mark.skipif(qemu_missing_reason() is not None, reason=str(qemu_missing_reason()))
 def test_the_reference_client_brings_the_qemu_image_up_holds_1_N_and_releases(tmp_path):
     """The same client, unchanged, against the Cortex-M4F image as `make qemu` serves it
     (the bootloader, the factory image and its factory parameters)."""
