@@ -10,16 +10,21 @@ and on the QEMU image). A flake found here is fixed at its cause, not retried.
 
 `--load K` runs K busy processes beside the tests (what `stress --cpu K` does), at the
 tests' own priority. Each loop's JUnit files and the output of a failed step are kept in
-build/timing-loop/; the summary table goes between the doc's timing-loop markers. Exit
-status 0 only when every loop ran and passed.
+build/timing-loop/; the summary table goes between the doc's timing-loop markers. A
+process a step leaves running (a simulator, a robot endpoint, QEMU that its test did not
+stop) would load every later loop: the loop adopts such orphans (Linux's child subreaper),
+stops them, and counts the step as failed, naming them. Exit status 0 only when every
+loop ran and passed.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import datetime as dt
 import os
 import platform
+import signal
 import subprocess
 import sys
 import time
@@ -47,6 +52,7 @@ class StepResult:
     skipped: int = 0
     seconds: float = 0.0
     returncode: int = 0
+    left_running: list[str] = field(default_factory=list)  # what the step did not stop
 
 
 def junit_counts(path: Path) -> tuple[int, list[str], int]:
@@ -61,7 +67,7 @@ def junit_counts(path: Path) -> tuple[int, list[str], int]:
     return tests, failed, skipped
 
 
-def run_step(loop: int, name: str, args: list[str]) -> StepResult:
+def run_step(loop: int, name: str, args: list[str], keep: set[int] = frozenset()) -> StepResult:
     tag = f"loop{loop:02d}-{name.replace(' ', '-').replace('+', '-')}"
     junit, log = OUT / f"{tag}.xml", OUT / f"{tag}.log"
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *args,
@@ -76,9 +82,60 @@ def run_step(loop: int, name: str, args: list[str]) -> StepResult:
         result.tests, result.failed, result.skipped = junit_counts(junit)
     if proc.returncode != 0 and not result.failed:
         result.failed.append(f"(pytest exited {proc.returncode}: see {log.relative_to(ROOT)})")
-    if proc.returncode == 0:
+    result.left_running = stop_leftovers(keep)
+    if result.left_running:
+        result.failed.append(f"left running after the step: {', '.join(result.left_running)}")
+    if proc.returncode == 0 and not result.failed:
         log.unlink()  # only a failed step's output is worth keeping
     return result
+
+
+PR_SET_CHILD_SUBREAPER = 36  # <linux/prctl.h>
+
+
+def adopt_orphans() -> bool:
+    """Make this process the subreaper of its descendants: a process whose parent (a
+    pytest step) exits is re-parented here, not to init, so `stop_leftovers` sees it."""
+    try:
+        return ctypes.CDLL(None, use_errno=True).prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0) == 0
+    except (OSError, AttributeError):  # not Linux: leftovers go unseen, as before
+        return False
+
+
+def children() -> dict[int, str]:
+    """{pid: command line} of this process's children (adopted orphans included)."""
+    me, out = os.getpid(), {}
+    for entry in os.listdir("/proc") if os.path.isdir("/proc") else ():
+        if not entry.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text()
+            state, ppid = stat.rsplit(")", 1)[1].split()[:2]
+            if int(ppid) == me and state == "Z":  # exited: reap it, nothing left running
+                os.waitpid(int(entry), os.WNOHANG)
+            elif int(ppid) == me:
+                cmd = Path(f"/proc/{entry}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+                out[int(entry)] = cmd.strip() or stat.split("(", 1)[1].split(")", 1)[0]
+        except (OSError, IndexError, ValueError, ChildProcessError):  # gone meanwhile
+            continue
+    return out
+
+
+def stop_leftovers(keep: set[int], grace: float = 5.0) -> list[str]:
+    """Children other than `keep` (the busy load) still there `grace` s after a step ended
+    (a child that notices its parent gone may take a moment): killed, reaped, named."""
+    deadline = time.monotonic() + grace
+    while (left := {p: c for p, c in children().items() if p not in keep}) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    named = []
+    for pid, cmd in left.items():
+        try:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        except (ProcessLookupError, ChildProcessError):
+            continue
+        named.append(f"{cmd[:80]} (pid {pid})")
+    return named
 
 
 def busy(k: int) -> list[subprocess.Popen]:
@@ -132,12 +189,14 @@ def main(argv=None) -> int:
     OUT.mkdir(parents=True, exist_ok=True)
     started, t0 = dt.datetime.now(dt.timezone.utc), time.monotonic()
     loops: list[list[StepResult]] = []
+    adopt_orphans()
     load = busy(args.load)
+    keep = {p.pid for p in load}
     try:
         for n in range(1, args.loops + 1):
             if args.minutes is not None and time.monotonic() - t0 > 60 * args.minutes:
                 break
-            steps = [run_step(n, name, step_args) for name, step_args in STEPS]
+            steps = [run_step(n, name, step_args, keep) for name, step_args in STEPS]
             loops.append(steps)
             line = ", ".join(f"{s.name} {s.tests - s.skipped - len(s.failed)}/{s.tests - s.skipped} "
                              f"in {s.seconds:.0f} s" for s in steps)

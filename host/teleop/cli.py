@@ -288,7 +288,8 @@ class DeviceClock:
 def status_line(snap, stats) -> str:
     """One line a second: the device's state and faults, the force commanded and the one
     the device applied (its echo), link health (the longest arrival gap; the longest this
-    host sent nothing, against the firmware's 50 ms heartbeat timeout), and the robot side."""
+    host sent nothing, against the firmware's 50 ms heartbeat timeout; contact-model
+    refreshes held back by a link that is behind), and the robot side."""
     def f3(v):
         return "  ?    ?    ?  " if v is None else " ".join(f"{x:+5.2f}" for x in v)
 
@@ -297,4 +298,12 @@ def status_line(snap, stats) -> str:
     return (f"{state:<16} faults {faults}  F cmd {f3(snap.device_force)} N  applied {f3(snap.applied_force)} N  "
             f"link {stats.rate:5.0f} Hz gap {stats.arrival_gap_max * 1e3:5.1f} ms lost {stats.lost} "
             f"host silent {stats.send_gap_max * 1e3:5.1f} ms  "
-            f"sigma {snap.sigma_min:6.3f}  contacts {len(snap.contacts)}  E {snap.energy * 1e3:+.2f} mJ")
+            f"sigma {snap.sigma_min:6.3f}  contacts {len(snap.contacts)}  E {snap.energy * 1e3:+.2f} mJ"
+            + link_behind(getattr(stats, "refresh_deferred", 0)))
+
+
+def link_behind(deferred: int) -> str:
+    """What the operator should know when the device's contact model was refreshed late:
+    the link carries fewer frames than the host sends (a slow UART, QEMU's), so the wall
+    the device renders lags the robot's (each refresh still comes within half its validity)."""
+    return f"  LINK BEHIND: {deferred} contact refreshes deferred" if deferred else ""

@@ -39,6 +39,7 @@ import pinocchio as pin
 from cinegen.haptics.contact import Contact
 from cinegen.haptics.mapping import DeviceToRobot
 from cinegen.pacing import PacedLoop, RateMeter, settle_heap
+from cinegen.stalls import StallTrace
 from cinegen.teleop.robot_side import SEQ_MOD, RobotCommand, RobotEndpoint
 from cinegen.teleop.settings import _SCALAR_SETTINGS, TeleopError, TeleopSettings, load_settings  # noqa: F401 (the session's API)
 from cinegen.teleop.stages.contact_model import ContactModel, device_model, without_rendered
@@ -447,14 +448,21 @@ class TeleopSession:
         takes long (contact sub-steps on a loaded machine) must not let the firmware's
         50 ms heartbeat timeout expire. The client's own hold repeat runs in the reader
         thread, i.e. only between ticks; this one does not wait for them."""
-        while self._running:
-            time.sleep(period / 2)
-            if not self._running or self.device is None:
-                break
-            try:
-                self._keepalive_step(period)
-            except Exception as exc:  # noqa: BLE001  (this thread must outlive any failure)
-                self._fail(exc)
+        trace = StallTrace.from_env(what="cinegen teleop session")  # where the threads were if this one stalls
+        try:
+            while self._running:
+                if trace is not None:
+                    trace.arm()
+                time.sleep(period / 2)
+                if not self._running or self.device is None:
+                    break
+                try:
+                    self._keepalive_step(period)
+                except Exception as exc:  # noqa: BLE001  (this thread must outlive any failure)
+                    self._fail(exc)
+        finally:
+            if trace is not None:
+                trace.close()
 
     def _keepalive_step(self, period: float) -> None:
         if self._forces_off_pending:  # the loop failed: forces off from this thread

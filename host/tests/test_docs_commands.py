@@ -49,6 +49,7 @@ LONG = {"cinegen sim": r"Ctrl-C stops", "cinegen ui": r"http://", "cinegen monit
 # up for the rest of the document once it prints this
 BACKGROUND = {"cinegen robot": r"robot \S+ \(.*\) on "}
 BUDGET_S = 300.0  # per command, on a loaded 2-core machine
+STALLS = "stalls.txt"  # every teleop session's stall trace (cinegen.stalls): shown when a command fails
 
 try:
     _native.load()
@@ -107,7 +108,7 @@ def workdir(tmp_path):
         (tmp_path / name).symlink_to(ROOT / name)
     env = dict(os.environ)
     env.update(XDG_RUNTIME_DIR=str(tmp_path / "run"), XDG_STATE_HOME=str(tmp_path / "state"),
-               PYTHONUNBUFFERED="1")
+               PYTHONUNBUFFERED="1", CINEGEN_STALL_TRACE=str(tmp_path / STALLS))
     env.pop("VIRTUAL_ENV", None)
     return tmp_path, env
 
@@ -166,7 +167,9 @@ def fresh_sim(workdir):
         _stop(proc)
 
 
-@pytest.mark.parametrize("doc", DOCS)
+# the network document's teleop runs against a real-time device and robot: paced by the wall clock
+@pytest.mark.parametrize("doc", [pytest.param(d, marks=pytest.mark.timing) if d == "docs/teleop-network.md" else d
+                                 for d in DOCS])
 def test_every_command_line_runs_verbatim_against_a_fresh_sim(fresh_sim, doc):
     tmp, env, port = fresh_sim
     have_arm = (ROOT / "build" / "qemu-an386" / "firmware" / "ports" / "qemu-an386" / "cinegen_an386_slot0.elf").exists()
@@ -220,4 +223,8 @@ def test_every_command_line_runs_verbatim_against_a_fresh_sim(fresh_sim, doc):
             failures.append(f"{line}\n  exit {rc} at the end\n  stdout: {(seen + out)[-800:]}\n  stderr: {err[-1500:]}")
     if skipped:
         print(f"skipped without the ARM toolchain: {skipped}")
+    stalls = tmp / STALLS
+    if failures and stalls.exists() and "Timeout" in stalls.read_text():
+        # where a teleop session's threads were when it fell silent (a heartbeat loss)
+        failures.append(f"stall traces ({STALLS}):\n{stalls.read_text()[-6000:]}")
     assert not failures, "\n\n".join(failures)

@@ -112,11 +112,15 @@ def _record(dev_sim, remote, seconds: float, own: np.ndarray, hand=None) -> list
 @pytest.mark.xfail(strict=False, reason="open in #19: in one of three fresh-clone runs, beside the suite, the "
                    "device's forces went off during the robot's silence (|command - gravity| = 1.47 N: no "
                    "command at all), the heartbeat loss of remote sessions under load")
-def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_holds_when_the_operator_stops():
+def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_holds_when_the_operator_stops(
+        tmp_path, monkeypatch):
     from cinegen.device import Device
+    from cinegen.stalls import ENV
     from cinegen.teleop import TeleopSession, TeleopSettings
 
     silence, fade = 0.25, 0.5
+    stalls = tmp_path / "stalls.txt"
+    monkeypatch.setenv(ENV, str(stalls))  # the session's keepalive traces a stall of this process
     endpoint = f"tcp/127.0.0.1:{_free_port()}"
     proc = _start_robot(endpoint)
     watcher = remote = dev = session = None
@@ -155,6 +159,8 @@ def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_hold
         fw = sim.status()  # a failure says whether the device faulted and how long the host was silent
         why = (f"device state {fw.state}, faults {fw.faults:#x}, last fault {fw.last_fault}, "
                f"host's longest silence {dev.stats.send_gap_max * 1e3:.1f} ms")
+        if stalls.exists() and "Timeout" in stalls.read_text():
+            why += f"; stall traces:\n{stalls.read_text()[-6000:]}"
         assert not over, f"force after the fade ended: {over[:5]} ({why})"
         env = [(t - t_last, f) for t, f, _ in silent
                if f > settings.max_force * min(1.0, max(0.0, (t_zero + lag - t) / fade)) + 0.1]

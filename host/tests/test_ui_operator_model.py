@@ -34,6 +34,23 @@ def test_the_banner_is_red_in_fault_with_each_fault_and_what_to_do_and_green_whe
     assert kind == "fault" and "STOPPED (forces_enabled)" in html and "ValueError: y" in html
 
 
+def test_the_banner_says_the_link_is_behind_only_once_a_contact_refresh_was_deferred():
+    from cinegen.teleop.cli import status_line
+    from cinegen.device.state import LinkStatistics
+    from cinegen.ui.device_panel import DeviceReport, render
+
+    link = dict(state="forces_enabled", rate_hz=998.0, gap_ms=4.0, send_gap_ms=9.0)
+    assert "link behind" not in render(DeviceReport(**link), {})[1]
+    assert "<b>link behind</b>: 3 contact refreshes deferred" in render(DeviceReport(**link, refresh_deferred=3), {})[1]
+    # the same in `cinegen teleop`'s status line, from the client's own statistics
+    stats = LinkStatistics()
+    snap = type("Snap", (), dict(device_state="forces_enabled", halted=None, faults=(), device_force=None,
+                                 applied_force=None, sigma_min=0.1, contacts=(), energy=0.0))()
+    assert "LINK BEHIND" not in status_line(snap, stats)
+    stats.refresh_deferred = 7
+    assert status_line(snap, stats).endswith("LINK BEHIND: 7 contact refreshes deferred")
+
+
 def test_a_1_n_arrow_is_7_cm_long_and_nothing_is_drawn_below_0_05_n():
     from cinegen.ui.overlays import arrow_length, force_segment
 

@@ -41,6 +41,7 @@ class DeviceReport:
     rate_hz: float | None = None  # device states per second at the host
     gap_ms: float | None = None  # largest gap between two states (window)
     send_gap_ms: float | None = None  # largest silence of the host's sends
+    refresh_deferred: int = 0  # contact-model refreshes held back while the link was behind
     source: str = ""
 
 
@@ -73,6 +74,10 @@ def render(report: DeviceReport | None, errors: dict[str, str]) -> tuple[str, st
             link = f"link {report.rate_hz:.0f} Hz · largest gap {report.gap_ms:.1f} ms"
             if report.send_gap_ms is not None:
                 link += f" · host silence {report.send_gap_ms:.1f} ms"
+            if report.refresh_deferred:
+                # the wall the device renders lags the robot's: the link carries fewer frames than the host sends
+                link += (f" · <b>link behind</b>: {report.refresh_deferred} contact refreshes deferred "
+                         "(the device's wall lags the robot's)")
             lines.append(link)
     for where, text in errors.items():
         lines.append(f"<b>{html.escape(where)} failed</b>: {html.escape(text)}")

@@ -115,7 +115,8 @@ class TeleopBridge:
             self._next_status = now + self._status_period
             stats = (self._status_fn() or {}).get("stats") or {}
             self._link = {"rate_hz": stats.get("rate_hz"), "gap_ms": 1e3 * stats.get("arrival_gap_max_s", 0.0),
-                          "send_gap_ms": 1e3 * stats.get("send_gap_max_s", 0.0)} if stats else {}
+                          "send_gap_ms": 1e3 * stats.get("send_gap_max_s", 0.0),
+                          "refresh_deferred": int(stats.get("refresh_deferred", 0))} if stats else {}
         self.app.device_panel.show(DeviceReport(
             state=snap.device_state, faults=tuple(snap.faults), halted=snap.halted, commanded=snap.device_force,
             applied=snap.applied_force, source=self.source, **self._link))
