@@ -2,8 +2,8 @@
 one end marker (``<!-- x:begin -->`` ... ``<!-- x:end -->``) that a script rewrites, the
 rest of the page staying as its authors wrote it.
 
-    from cinegen import docblock
-    docblock.write_block(Path("docs/sim.md"), "<!-- x:begin -->", "<!-- x:end -->", "\\n" + table + "\\n", "bench-sim")
+    BEGIN, END = "<!-- bench-sim:begin -->", "<!-- bench-sim:end -->"
+    docblock.write_block(Path("docs/sim.md"), BEGIN, END, f"\\n{table}\\n", tool="bench-sim")
 
 The block is replaced verbatim: the caller's ``inner`` carries the newlines it wants after
 the begin marker and before the end marker. Standard library only, so that scripts run
@@ -66,14 +66,20 @@ def read_block(doc: Path, begin: str, end: str, tool: str) -> str:
         raise SystemExit(f"{tool}: {doc}: {err}") from None
 
 
+def spliced(doc: Path, begin: str, end: str, inner: str, tool: str) -> tuple[str, str]:
+    """The text of ``doc`` now, and with its block replaced by ``inner`` (for a --check that
+    compares without writing); refusals as write_block's."""
+    text = _text_of(doc, begin, end, tool)
+    try:
+        return text, splice(text, begin, end, inner)
+    except DocBlockError as err:
+        raise SystemExit(f"{tool}: {doc}: {err}") from None
+
+
 def write_block(doc: Path, begin: str, end: str, inner: str, tool: str) -> bool:
     """Replace the block of ``doc`` by ``inner``; writes (and returns True) only on a change.
     A missing file or bad markers end the run with one line naming ``tool`` and ``doc``."""
-    text = _text_of(doc, begin, end, tool)
-    try:
-        new = splice(text, begin, end, inner)
-    except DocBlockError as err:
-        raise SystemExit(f"{tool}: {doc}: {err}") from None
+    text, new = spliced(doc, begin, end, inner, tool)
     if new == text:
         return False
     doc.write_text(new, encoding="utf-8")

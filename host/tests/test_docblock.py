@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cinegen.docblock import DocBlockError, inner_text, read_block, splice, write_block
+from cinegen.docblock import DocBlockError, inner_text, read_block, splice, spliced, write_block
 
 B, E = "<!-- x:begin -->", "<!-- x:end -->"
 
@@ -78,6 +78,11 @@ def test_bad_layouts_say_what_to_do(doc, says):
         splice(doc, B, E, "\nnew\n")
 
 
+def test_an_end_marker_inside_the_begin_marker_is_not_an_end():
+    with pytest.raises(DocBlockError):
+        splice("<!-- a -->\nx\n", "<!-- a -->", "-->", "\ny\n")
+
+
 def test_generated_text_holding_a_marker_is_refused():
     # it would leave two pairs, which the next run refuses
     with pytest.raises(DocBlockError, match="the generated text itself contains"):
@@ -93,6 +98,13 @@ def test_write_block_writes_only_a_change(tmp_path):
     assert write_block(doc, B, E, "\nnew\n", "bench-x") is False
     assert doc.stat().st_mtime_ns == 0  # not rewritten
     assert read_block(doc, B, E, "bench-x") == "\nnew\n"
+
+
+def test_spliced_gives_both_texts_and_writes_nothing(tmp_path):  # a --check compares them
+    doc = tmp_path / "params.md"
+    doc.write_text(f"{B}\nold\n{E}\n", encoding="utf-8")
+    assert spliced(doc, B, E, "\nnew\n", "gen_params") == (f"{B}\nold\n{E}\n", f"{B}\nnew\n{E}\n")
+    assert doc.read_text(encoding="utf-8") == f"{B}\nold\n{E}\n"
 
 
 def test_a_missing_pair_is_one_line_naming_tool_file_and_fix(tmp_path):
