@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import importlib.util
 import os
 import platform
 import subprocess
@@ -28,6 +29,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# host/docblock.py by its path: this driver runs pytest on the package, it does not import it
+_spec = importlib.util.spec_from_file_location("docblock", ROOT / "host" / "docblock.py")
+docblock = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(docblock)
+
 OUT = ROOT / "build" / "timing-loop"
 BEGIN, END = "<!-- timing-loop:begin -->", "<!-- timing-loop:end -->"
 
@@ -111,12 +117,7 @@ def table(loops: list[list[StepResult]], asked: int, load: int, started: dt.date
 
 
 def write_doc(text: str, doc: Path) -> None:
-    body = doc.read_text()
-    if BEGIN not in body or END not in body:
-        raise SystemExit(f"timing-loop: {doc} has no {BEGIN} ... {END} pair; add it where the table goes")
-    head, rest = body.split(BEGIN, 1)
-    _old, tail = rest.split(END, 1)
-    doc.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}")
+    docblock.write_block(doc, BEGIN, END, f"\n{text}\n", "timing-loop")
 
 
 def main(argv=None) -> int:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass, field
+import importlib.util
 import os
 from pathlib import Path
 import re
@@ -41,6 +42,11 @@ import c_mutants  # noqa: E402
 import py_fork  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
+# host/docblock.py by its path: this runner does not import the cinegen package it mutates
+_spec = importlib.util.spec_from_file_location("docblock", ROOT / "host" / "docblock.py")
+docblock = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(docblock)
+
 BUILD = Path(os.environ.get("CINEGEN_MUTATION_BUILD", ROOT / "build" / "mutation"))
 C_LIBRARY = sorted(
     [*(ROOT / "firmware/core").glob("*.c"), ROOT / "firmware/ports/host/cg_host_port.c",
@@ -339,12 +345,10 @@ def write_doc(doc: Path, runs: list[ModuleRun], survivors: list[str], total_s: f
     """The score table between the markers: the rows (and survivors) of the modules run
     now replace theirs, the other modules' stay as the last run left them."""
     begin, end = "<!-- mutate:begin -->", "<!-- mutate:end -->"
-    text = doc.read_text()
-    old = re.search(re.escape(begin) + "(.*?)" + re.escape(end), text, flags=re.S)
-    old_rows = [ln for ln in (old.group(1) if old else "").splitlines() if ln.startswith("| ") and
-                not ln.startswith(("| module", "| ---"))]
-    old_surv = [ln for ln in (old.group(1) if old else "").splitlines() if ln.startswith("- `")]
-    old_when = [ln for ln in (old.group(1) if old else "").splitlines() if ln.startswith("Whole run")]
+    old = docblock.read_block(doc, begin, end, "mutate").splitlines()
+    old_rows = [ln for ln in old if ln.startswith("| ") and not ln.startswith(("| module", "| ---"))]
+    old_surv = [ln for ln in old if ln.startswith("- `")]
+    old_when = [ln for ln in old if ln.startswith("Whole run")]
     new_rows = table(runs).splitlines()
     titles = {r.title for r in runs}
     body = [ln for ln in old_rows if ln.split(" | ")[0][2:] not in titles] + new_rows[2:]
@@ -355,9 +359,9 @@ def write_doc(doc: Path, runs: list[ModuleRun], survivors: list[str], total_s: f
     surv += [f"- `{s}`" for s in survivors]
     when = (f"Whole run: {total_s / 60:.1f} min (`make mutate`, `nice -n 15`, on the shared 2-core "
             f"machine).") if whole else (old_when[0] if old_when else "")
-    block = (f"{begin}\n" + "\n".join(rows) + f"\n\n{when}\n\nSurvivors:\n\n" +
-             ("\n".join(surv) if surv else "- none") + f"\n{end}")
-    doc.write_text(re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: block, text, flags=re.S))
+    inner = ("\n" + "\n".join(rows) + f"\n\n{when}\n\nSurvivors:\n\n" +
+             ("\n".join(surv) if surv else "- none") + "\n")
+    docblock.write_block(doc, begin, end, inner, "mutate")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,10 +10,10 @@ The page holds hand-written text plus blocks between ``<!-- BEGIN GENERATED: x -
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from pathlib import Path
 
+from cinegen.docblock import DocBlockError, splice
 from cinegen.protocol import busload, database
 
 DOC_PATH = Path(__file__).resolve().parents[1] / "docs" / "protocol.md"
@@ -65,10 +65,11 @@ BLOCKS = {"messages": message_table, "signals": signal_tables, "busload": busloa
 
 def render(text: str) -> str:
     for name, make in BLOCKS.items():
-        pattern = re.compile(rf"(<!-- BEGIN GENERATED: {name} -->\n).*?(<!-- END GENERATED: {name} -->)", re.S)
-        if not pattern.search(text):
-            raise SystemExit(f"docgen: {DOC_PATH.name} lacks the '{name}' markers")
-        text = pattern.sub(lambda mo: mo.group(1) + make().rstrip() + "\n" + mo.group(2), text)
+        begin, end = f"<!-- BEGIN GENERATED: {name} -->", f"<!-- END GENERATED: {name} -->"
+        try:
+            text = splice(text, begin, end, "\n" + make().rstrip() + "\n")
+        except DocBlockError as err:
+            raise SystemExit(f"docgen: {DOC_PATH}: {err}") from None
     return text
 
 

@@ -15,18 +15,19 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import re
 import resource
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 import cinegen.raff as raff
+from cinegen.docblock import write_block
 from cinegen.raff.lexer import tokenize
 from cinegen.raff.parser import parse_text
 from cinegen.raff.urdf import write_urdf
@@ -274,13 +275,7 @@ def startup_table(rows, load_before, load_after) -> str:
 
 
 def _update(path: str, marker: str, md: str) -> None:
-    doc = open(path, encoding="utf-8").read()
-    new, n = re.subn(rf"(<!-- {marker}:begin -->\n).*?(<!-- {marker}:end -->)",
-                     lambda m: m.group(1) + md + "\n" + m.group(2), doc, flags=re.S)
-    if n != 1:
-        raise SystemExit(f"bench-raff: {path} needs exactly one <!-- {marker}:begin/end --> pair, has {n}")
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(new)
+    write_block(Path(path), f"<!-- {marker}:begin -->", f"<!-- {marker}:end -->", f"\n{md}\n", "bench-raff")
 
 
 def main() -> int:

@@ -16,6 +16,8 @@ import statistics
 import time
 from pathlib import Path
 
+from cinegen.docblock import read_block, write_block
+
 BEGIN, END = "<!-- bench-sim:begin -->", "<!-- bench-sim:end -->"
 
 
@@ -168,12 +170,6 @@ def parse_block(text: str) -> tuple[dict, dict]:
     return res, meta
 
 
-def _split(body: str) -> tuple[str, str, str]:
-    head, rest = body.split(BEGIN, 1)
-    inner, tail = rest.split(END, 1)
-    return head, inner, tail
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
@@ -185,11 +181,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     doc = Path(args.doc)
     if args.prose_only:
-        if not doc.exists() or BEGIN not in doc.read_text():
-            print(f"bench-sim: {doc} has no bench-sim table to take the figures from; run make bench-sim")
-            return 1
-        head, inner, tail = _split(doc.read_text())
-        res, meta = parse_block(inner)
+        res, meta = parse_block(read_block(doc, BEGIN, END, "bench-sim"))
     else:
         plant, device, e2e = [], [], []
         for _ in range(args.reps):
@@ -204,10 +196,8 @@ def main(argv=None) -> int:
                 "cores": os.cpu_count(), "load": os.getloadavg()[0]}
     text = block(res, meta)
     print(text)
-    if doc.exists() and BEGIN in doc.read_text():
-        head, _, tail = _split(doc.read_text())
-        doc.write_text(head + BEGIN + "\n" + text + "\n" + END + tail)
-        print(f"table written to {doc}")
+    write_block(doc, BEGIN, END, f"\n{text}\n", "bench-sim")
+    print(f"table written to {doc}")
     return 0
 
 

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cinegen.docblock import write_block
+
 BEGIN, END = "<!-- fault-table:begin -->", "<!-- fault-table:end -->"
 FORCE_MARGIN = 1.10  # the "limit held within 10 %"
 SETTLE_S, OBSERVE_S, COMMAND_N = 0.3, 0.5, 4.0
@@ -157,14 +159,7 @@ def all_rows() -> list[Row]:
 
 
 def write(doc: Path, text: str) -> bool:
-    s = doc.read_text(encoding="utf-8")
-    if BEGIN not in s or END not in s:
-        raise SystemExit(f"{doc}: markers {BEGIN} ... {END} missing")
-    head, rest = s.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    new = f"{head}{BEGIN}\n{text}\n{END}{tail}"
-    doc.write_text(new, encoding="utf-8")
-    return new != s
+    return write_block(doc, BEGIN, END, f"\n{text}\n", "bench-faults")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,6 +18,8 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from cinegen.docblock import write_block
+
 BEGIN, END = "<!-- BEGIN GENERATED: serial-load -->", "<!-- END GENERATED: serial-load -->"
 WARMUP_S, WINDOW_S = 0.2, 1.0
 
@@ -102,12 +104,7 @@ def markdown(m: Measured) -> str:
 
 
 def write(doc: Path, text: str) -> None:
-    s = doc.read_text(encoding="utf-8")
-    if BEGIN not in s or END not in s:
-        raise SystemExit(f"{doc}: markers {BEGIN} ... {END} missing")
-    head, rest = s.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    doc.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}", encoding="utf-8")
+    write_block(doc, BEGIN, END, f"\n{text}\n", "bench-serial-load")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,6 +23,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from cinegen.docblock import write_block
+
 ROOT = Path(__file__).resolve().parents[1]
 CLIENT = ROOT / "docs" / "examples" / "minimal_client.py"
 DOC = ROOT / "docs" / "sim.md"
@@ -480,10 +482,7 @@ def table(results: list[dict]) -> str:
 
 
 def write_doc(text: str, doc: Path = DOC) -> None:
-    body = doc.read_text(encoding="utf-8")
-    head, rest = body.split(BEGIN, 1)
-    tail = rest.split(END, 1)[1]
-    doc.write_text(head + BEGIN + "\n" + text + "\n" + END + tail, encoding="utf-8")
+    write_block(doc, BEGIN, END, f"\n{text}\n", "soak")
 
 
 def main(argv=None) -> int:

@@ -11,12 +11,18 @@ Arrays of `count` elements get consecutive ids id, id+1, ...; output is determin
 Usage: gen_params.py [--check]   (--check: exit 1 if the committed files differ)
 """
 import csv
+import importlib.util
 import json
 import pathlib
 import sys
 import zlib
 
 HERE = pathlib.Path(__file__).resolve().parent
+# host/docblock.py by its path: make runs this script with the system python3, without the cinegen package
+_spec = importlib.util.spec_from_file_location("docblock", HERE.parents[1] / "host" / "docblock.py")
+docblock = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(docblock)
+
 CTYPE = {"f32": "float", "u32": "uint32_t", "i32": "int32_t"}
 PTYPE = {"f32": "CG_PT_F32", "u32": "CG_PT_U32", "i32": "CG_PT_I32"}
 
@@ -105,29 +111,20 @@ BEGIN, END = "<!-- params:begin -->", "<!-- params:end -->"
 
 
 def markdown(rows):
-    out = [BEGIN, "| id | name | count | type | default | min | max | unit | meaning |",
+    out = ["| id | name | count | type | default | min | max | unit | meaning |",
            "|---:|---|---:|---|---|---|---|---|---|"]
     for r in rows:
         ids = f"{r['id']}..{r['id'] + r['count'] - 1}" if r["count"] > 1 else str(r["id"])
         out.append(f"| {ids} | {r['name']} | {r['count']} | {r['type']} | {r['default']} | "
                    f"{r['min']} | {r['max']} | {r['unit']} | {r['description']} |")
-    out.append(END)
     return "\n".join(out)
-
-
-def with_doc_table(doc_text, rows):
-    if BEGIN not in doc_text or END not in doc_text:
-        return doc_text
-    a, b = doc_text.index(BEGIN), doc_text.index(END) + len(END)
-    return doc_text[:a] + markdown(rows) + doc_text[b:]
 
 
 def main():
     rows = load()
     files = {HERE / "cg_param_table.h": header(rows), HERE / "cg_params.json": as_json(rows)}
     doc = HERE.parent.parent / "docs" / "firmware.md"
-    if doc.exists():
-        files[doc] = with_doc_table(doc.read_text(), rows)
+    files[doc] = docblock.spliced(doc, BEGIN, END, "\n" + markdown(rows) + "\n", "gen_params")[1]
     if "--check" in sys.argv:
         stale = [p.name for p, text in files.items() if not p.exists() or p.read_text() != text]
         if stale:

@@ -10,6 +10,7 @@ The Markdown table replaces the block between the bench-fw markers in docs/firmw
 """
 import argparse
 import glob
+import importlib.util
 import os
 import pathlib
 import re
@@ -26,6 +27,11 @@ CASES = [
     ("tick", "1 kHz haptic tick (cg_device_tick: bus in, FK, J, supervisor, J^T, bus out)"),
 ]
 BEGIN, END = "<!-- bench-fw:begin -->", "<!-- bench-fw:end -->"
+# host/docblock.py by its path: make runs this script with the system python3, without the cinegen package
+_spec = importlib.util.spec_from_file_location(
+    "docblock", pathlib.Path(__file__).resolve().parents[2] / "host" / "docblock.py")
+docblock = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(docblock)
 
 
 def measure(exe, what, calls, tmp):
@@ -77,14 +83,7 @@ def main():
             f"every call (column calls) with the device in forces_enabled and a host streaming wrench "
             f"commands on classic CAN while the hand circles (r = 20 mm, 1 kHz R-L winding plant). Budgets on the Cortex-M4F (issue 4): tick <= 5000, "
             f"current update <= 1000 instructions; x86-64 counts are indicative only.")
-    block = f"{BEGIN}\n{note}\n\n{table}\n{END}"
-    doc = pathlib.Path(a.doc)
-    text = doc.read_text() if doc.exists() else ""
-    if BEGIN in text and END in text:
-        text = text[:text.index(BEGIN)] + block + text[text.index(END) + len(END):]
-    else:
-        text += "\n" + block + "\n"
-    doc.write_text(text)
+    docblock.write_block(pathlib.Path(a.doc), BEGIN, END, f"\n{note}\n\n{table}\n", "bench-fw")
     print(table)
     return 0
 

@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import argparse
 import platform
-import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from cinegen.docblock import write_block
 from cinegen.haptics.simwall import run_sim_wall
 
 STABLE_PP = 0.1e-3  # m: "no sustained oscillation" (issue 20)
@@ -114,13 +114,7 @@ def table(m: dict) -> str:
 
 
 def write_doc(path: Path, text: str) -> None:
-    doc = path.read_text()
-    block = f"{MARK[0]}\n{text}\n{MARK[1]}"
-    if MARK[0] in doc:
-        doc = re.sub(re.escape(MARK[0]) + ".*?" + re.escape(MARK[1]), lambda _m: block, doc, flags=re.S)
-    else:
-        doc += "\n" + block + "\n"
-    path.write_text(doc)
+    write_block(path, *MARK, f"\n{text}\n", "bench-contact")
 
 
 def main(argv: list[str] | None = None) -> int:

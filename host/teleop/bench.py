@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
 import statistics
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from cinegen.docblock import write_block
 
 BEGIN, END = "<!-- bench-host:begin -->", "<!-- bench-host:end -->"
 SOLVER_BEGIN, SOLVER_END = "<!-- bench-host-solver:begin -->", "<!-- bench-host-solver:end -->"
@@ -224,12 +225,8 @@ def render(results: list[LatencyResult], walls: list[tuple], meta: str) -> str:
 
 
 def write_section(doc: Path, section: str, begin: str = BEGIN, end: str = END) -> None:
-    text = doc.read_text() if doc.exists() else "# Haptics\n\n## Benchmarks\n\n"
-    if begin in text and end in text:
-        text = re.sub(re.escape(begin) + r".*?" + re.escape(end), lambda m: section, text, flags=re.S)
-    else:
-        text = text.rstrip() + "\n\n" + section + "\n"
-    doc.write_text(text)
+    """``section`` is a rendered block, its markers included."""
+    write_block(doc, begin, end, section.removeprefix(begin).removesuffix(end), "bench-host")
 
 
 def main(argv=None) -> int:

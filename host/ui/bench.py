@@ -43,6 +43,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from cinegen.docblock import write_block
+
 REPO = Path(__file__).resolve().parents[2]
 # a small page: SwiftShader renders on the CPU the 1 kHz loops need (no GPU here)
 VIEWPORT = {"width": 480, "height": 360}
@@ -365,12 +367,7 @@ def table(robot: str, rows: list[dict]) -> str:
 
 
 def write_doc(text: str, doc: Path) -> None:
-    body = doc.read_text() if doc.exists() else f"# UI\n\n{BEGIN}\n{END}\n"
-    if BEGIN not in body:
-        body += f"\n{BEGIN}\n{END}\n"
-    head, rest = body.split(BEGIN, 1)
-    _old, tail = rest.split(END, 1)
-    doc.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}")
+    write_block(doc, BEGIN, END, f"\n{text}\n", "bench-ui")
 
 
 def main(argv=None) -> int:

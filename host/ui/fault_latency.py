@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cinegen.docblock import write_block
+
 REPO = Path(__file__).resolve().parents[2]
 BEGIN, END = "<!-- bench-ui-fault:begin -->", "<!-- bench-ui-fault:end -->"
 GOAL_MS = 100.0  # #21: in the page within 100 ms of the device reporting it
@@ -191,12 +193,7 @@ def table(rows: list[dict], header: str) -> str:
 
 
 def write_doc(text: str, doc: Path) -> None:
-    body = doc.read_text()
-    if BEGIN not in body:
-        raise SystemExit(f"bench-ui-fault: {doc} has no {BEGIN} marker; add the pair where the table goes")
-    head, rest = body.split(BEGIN, 1)
-    _old, tail = rest.split(END, 1)
-    doc.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}")
+    write_block(doc, BEGIN, END, f"\n{text}\n", "bench-ui-fault")
 
 
 def main(argv=None) -> int:

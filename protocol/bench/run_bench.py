@@ -17,6 +17,7 @@ import tempfile
 import timeit
 from pathlib import Path
 
+from cinegen.docblock import write_block
 from cinegen.protocol import codec, database, framing
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "protocol.md"
@@ -85,10 +86,7 @@ def main(argv: list[str]) -> int:
         f"(shared 2-core machine; medians over batches, p99 of the batch means).",
         c_times(binary), c_instructions(binary), python_times()])
     print(table)
-    text = DOC.read_text()
-    pattern = re.compile(r"(<!-- BEGIN BENCH -->\n).*?(<!-- END BENCH -->)", re.S)
-    if pattern.search(text):
-        DOC.write_text(pattern.sub(lambda m: m.group(1) + table + "\n" + m.group(2), text))
+    write_block(DOC, "<!-- BEGIN BENCH -->", "<!-- END BENCH -->", f"\n{table}\n", "bench-protocol")
     return 0
 
 

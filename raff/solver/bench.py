@@ -17,11 +17,13 @@ import argparse
 import glob
 import os
 import platform
-import re
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
+from cinegen.docblock import write_block
 
 from .constraints import LinkTarget
 from .fk import close_loops
@@ -389,13 +391,8 @@ def render(tracking, global_rows, parallel, seconds) -> str:
 
 
 def write(out_path, block):
-    text = open(out_path, encoding="utf-8").read() if os.path.exists(out_path) else f"# Solver\n\n## Benchmarks\n\n{BEGIN}\n{END}\n"
-    if BEGIN in text and END in text:
-        text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, text, flags=re.S)
-    else:
-        text += "\n## Benchmarks\n\n" + block + "\n"
-    with open(out_path, "w", encoding="utf-8") as fh:
-        fh.write(text)
+    """``block`` is render()'s, its markers included."""
+    write_block(Path(out_path), BEGIN, END, block.removeprefix(BEGIN).removesuffix(END), "bench-raff-solver")
 
 
 def main(argv=None) -> int:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cinegen.docblock import inner_text
 from cinegen.sim import bench
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "sim.md"
@@ -19,7 +20,7 @@ def _res(plant: float, device: float) -> dict:
 
 
 def test_the_committed_block_is_its_table_rendered():
-    _, inner, _ = bench._split(DOC.read_text())
+    inner = inner_text(DOC.read_text(), bench.BEGIN, bench.END)
     res, meta = bench.parse_block(inner)
     assert inner.strip() == bench.block(res, meta).strip()
 

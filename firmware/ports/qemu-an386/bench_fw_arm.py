@@ -15,6 +15,7 @@ Writes a Markdown table between the bench markers of docs/firmware.md's
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import re
 import subprocess
 import sys
@@ -23,6 +24,11 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(REPO / "firmware" / "cmake"))
 import cg_stack_depth  # noqa: E402
+
+# host/docblock.py by its path: the firmware's scripts do not import the cinegen package
+_spec = importlib.util.spec_from_file_location("docblock", REPO / "host" / "docblock.py")
+docblock = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(docblock)
 
 BEGIN, END = "<!-- bench-fw-arm:begin -->", "<!-- bench-fw-arm:end -->"
 TICK_BUDGET, CURRENT_BUDGET = 5000, 1000
@@ -151,13 +157,7 @@ def table(b: dict, stacks: dict, mem: dict) -> str:
 
 
 def write_doc(doc: Path, text: str) -> None:
-    body = doc.read_text() if doc.exists() else ""
-    block = f"{BEGIN}\n{text}{END}"
-    if BEGIN in body and END in body:
-        body = body[:body.index(BEGIN)] + block + body[body.index(END) + len(END):]
-    else:
-        sys.exit(f"bench-fw-arm: {doc} has no {BEGIN} ... {END} block to fill")
-    doc.write_text(body)
+    docblock.write_block(doc, BEGIN, END, f"\n{text}", "bench-fw-arm")  # text ends in its newline
 
 
 def main(argv=None) -> int:

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import socket
 import subprocess
 import sys
@@ -31,6 +30,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from cinegen.docblock import write_block
 
 BEGIN, END = "<!-- bench-teleop-net:begin -->", "<!-- bench-teleop-net:end -->"
 ROBOT_FILE_EXAMPLE = "workcell"
@@ -263,12 +264,8 @@ def render(rows: list[dict], meta: str) -> str:
 
 
 def write_section(doc: Path, section: str) -> None:
-    text = doc.read_text()
-    if BEGIN in text and END in text:
-        text = re.sub(re.escape(BEGIN) + r".*?" + re.escape(END), lambda m: section, text, flags=re.S)
-    else:
-        text = text.rstrip("\n") + "\n\n" + section + "\n"
-    doc.write_text(text)
+    """``section`` is render()'s block, its markers included."""
+    write_block(doc, BEGIN, END, section.removeprefix(BEGIN).removesuffix(END), "bench-teleop-net")
 
 
 def main(argv=None) -> int:
