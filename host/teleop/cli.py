@@ -10,6 +10,7 @@ Ctrl-C (or SIGTERM) stops the loop: forces off, the device idled and its port cl
 from __future__ import annotations
 
 import argparse
+import re
 import signal
 import threading
 import time
@@ -206,7 +207,7 @@ def connect_remote(args, rid: str, robot):
 
     from cinegen.teleop.net.fade import DEFAULT_SILENCE, FeedbackFade
     from cinegen.teleop.net.remote import RemoteRobot
-    from cinegen.teleop.net.wire import Keys
+    from cinegen.teleop.net.wire import OPERATOR, Keys
     from cinegen.teleop.net.zconfig import check_endpoint, session_config, zenoh_reason
 
     endpoint = check_endpoint(args.robot_endpoint)
@@ -228,8 +229,10 @@ def connect_remote(args, rid: str, robot):
         session = zenoh.open(session_config(connect=[endpoint], user=args.user, password=password))
     except zenoh.ZError as exc:
         raise CinegenError(f"cannot open a Zenoh session to {endpoint}: {zenoh_reason(exc)}") from None
+    zid = str(session.info.zid())
+    operator = f"{args.user}@{zid}" if args.user and re.fullmatch(OPERATOR, f"{args.user}@{zid}") else zid
     remote = RemoteRobot(session, name, nq=robot.model.nq, own_session=True, fade=FeedbackFade(silence=silence),
-                         follows_rotation=robot.model.nv >= 6, wall_stamps=True)
+                         follows_rotation=robot.model.nv >= 6, wall_stamps=True, operator=operator)
     if not remote.wait_for_state(args.robot_wait):
         watching = remote.states > 0  # its state came, its command subscription did not: access control
         remote.close()
@@ -240,6 +243,12 @@ def connect_remote(args, rid: str, robot):
         raise CinegenError(f"no robot {name!r} answered at {endpoint} within {args.robot_wait:g} s: start "
                            f"`cinegen robot FILE --zenoh {endpoint}` there (or check --robot-name, and --user with "
                            "--password-file: a wrong password is answered by nothing)")
+    other = remote.controlled_by_other
+    if other is not None:
+        remote.close()
+        raise CinegenError(f"robot {name!r} at {endpoint} is controlled by operator {other!r}: one operator at a "
+                           "time; it hands control back when its `cinegen teleop` stops (or once it has been "
+                           "silent for the robot's --control-lease)")
     nq = remote.state().q.size
     if nq != robot.model.nq:
         remote.close()
@@ -252,7 +261,9 @@ def remote_status(remote) -> str:
     """The remote robot's part of the status line: what it says it does, and the fade."""
     st = remote.state()
     why = f" ({st.reason})" if st.reason else ""
-    return f"  robot {st.status.value}{why} feedback {remote.fade.gain:.2f}"
+    other = remote.controlled_by_other
+    taken = f"  CONTROLLED BY {other}: this operator's commands are refused" if other is not None else ""
+    return f"  robot {st.status.value}{why} feedback {remote.fade.gain:.2f}{taken}"
 
 
 class DeviceClock:

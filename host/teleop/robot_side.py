@@ -50,6 +50,10 @@ class RobotCommand:
     twist: np.ndarray | None = None  # (6,) feed-forward velocity of the target (m/s, rad/s)
     joints: np.ndarray | None = None  # (nq,) joint-space target instead of / besides the pose
     clutched: bool = False  # the operator is indexing: hold the last target
+    # over a network: who sent it (a robot endpoint obeys one operator at a time) and
+    # whether it is that operator's last (it hands control back); in-process, unused
+    operator: str = ""
+    release: bool = False
     # in-process only: the mapping's pinocchio SE3 of `pose`, which an in-process robot
     # uses as it is (a quaternion round trip changes last digits, and the conversion costs
     # the 1 kHz loop more than the solver's bookkeeping); never sent, a remote side reads `pose`

@@ -170,6 +170,60 @@ def test_stale_and_out_of_order_commands_are_dropped_and_counted(loopback_robot)
         rr.close()
 
 
+def test_one_operator_at_a_time_and_the_next_one_takes_over_when_the_first_hands_back(loopback_robot):
+    alice, bob = operator(loopback_robot), operator(loopback_robot)
+    try:
+        for rr in (alice, bob):
+            assert wait(lambda rr=rr: rr.states > 0 and rr.status is not None and rr.commands_routed())
+        start = alice.state().tool.copy()
+        drive(alice, start, 1, 300)
+        assert wait(lambda: bob.status.values["controller"] == alice.operator)
+        refused0 = int(bob.status.values["not_controller"])
+        drive(bob, start, 100_000, 50)  # seqs alice never sends: the ack shows whose were applied
+        assert wait(lambda: int(bob.status.values["not_controller"]) >= refused0 + 45)  # a few may drop on the way
+        assert bob.state().command_seq <= 300 and bob.controlled_by_other == alice.operator
+        assert alice.controlled_by_other is None
+        alice.close()  # her last command again, marked release: the robot is free at once
+        assert wait(lambda: bob.status.values["controller"] == "" and "handed control back" in bob.state().reason)
+        # bob's own stream from seq 1, below alice's 301: his first claims the robot
+        drive(bob, start, 1, 200)
+        assert wait(lambda: bob.status.values["controller"] == bob.operator and 150 <= bob.state().command_seq <= 200)
+    finally:
+        alice.close()
+        bob.close()
+
+
+def test_cinegen_teleop_refuses_in_one_line_to_start_on_a_robot_another_operator_controls(loopback_robot, capsys):
+    import threading
+
+    from cinegen.cli import main
+
+    alice = operator(loopback_robot)
+    stop_driving = threading.Event()
+    try:
+        assert wait(lambda: alice.states > 0 and alice.commands_routed())
+        start = alice.state().tool.copy()
+
+        def keep_driving():
+            seq = 1
+            while not stop_driving.is_set():
+                alice.command(RobotCommand(seq=seq, t=time.time(), pose=start))
+                seq += 1
+                time.sleep(2e-3)
+
+        driver = threading.Thread(target=keep_driving, daemon=True)
+        driver.start()
+        assert wait(lambda: alice.status.values["controller"] == alice.operator)
+        # refused before any device is opened (sim: would be the first thing after it)
+        assert main(["teleop", ROBOT_FILE, "--device", "sim:", "--robot-endpoint", loopback_robot]) == 1
+        err = capsys.readouterr().err
+        assert f"is controlled by operator {alice.operator!r}: one operator at a time" in err, err
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    finally:
+        stop_driving.set()
+        alice.close()
+
+
 ACCESS = """\
 operators = ["op"]
 viewers = ["view"]

@@ -317,3 +317,44 @@ def test_a_state_assembled_before_any_status_message_is_not_reported_as_tracking
     send(1.0, RobotStatus.HOLDING, ("status",))
     send(1.004, RobotStatus.TRACKING, ("status", "joints", "tool"))
     assert rr.state().status is RobotStatus.TRACKING and rr.state().reason == "" and rr.states == 2
+
+
+def test_feedback_fades_out_while_another_operator_controls_and_close_hands_control_back():
+    from cinegen.teleop.cli import remote_status
+    from cinegen.teleop.net import wire
+    from cinegen.teleop.net.fade import FeedbackFade
+    from cinegen.teleop.net.remote import RemoteRobot
+    from cinegen.teleop.robot_side import RobotCommand, RobotState, RobotStatus
+
+    now = [0.0]
+    fake = FakeSession()
+    rr = RemoteRobot(fake, "puma", nq=6, operator="alice@1f", fade=FeedbackFade(silence=0.1, fade=0.2),
+                     clock=lambda: now[0])
+    keys = wire.Keys("puma")
+
+    def state(t, controller):
+        st = RobotState(t=t, command_seq=0, q=np.zeros(6), tool=np.r_[0.4, 0.1, 0.5, 0, 0, 0, 1.0], dq=np.zeros(6),
+                        wrench=np.zeros(6), status=RobotStatus.TRACKING)
+        for part, msg in wire.encode_state(st, "puma", values={"controller": controller}).items():
+            fake.callbacks[getattr(keys, f"state_{part}")](Sample(msg))
+
+    for k in range(100):  # alice controls: the feedback rises to full (over the fade's 0.2 s)
+        now[0] = k * 4e-3
+        state(now[0], "alice@1f")
+        gain = rr.feedback_gain()
+    assert gain == 1.0 and rr.controlled_by_other is None and "CONTROLLED BY" not in remote_status(rr)
+    t_own = now[0]  # alice's last state in control
+    for k in range(1, 101):  # bob took over: the states still come, alice's feedback fades as for silence
+        now[0] = t_own + k * 4e-3
+        state(now[0], "bob@2e")
+        gain = rr.feedback_gain()
+        assert gain == pytest.approx(float(np.clip(1.0 - (now[0] - t_own - 0.1) / 0.2, 0.0, 1.0)), abs=1e-9)
+    assert gain == 0.0 and rr.controlled_by_other == "bob@2e"
+    assert "CONTROLLED BY bob@2e: this operator's commands are refused" in remote_status(rr)
+
+    rr.command(RobotCommand(seq=41, t=7.0, pose=np.r_[0.4, 0.1, 0.5, 0, 0, 0, 1.0]))
+    now[0] += 0.25
+    rr.close()  # the last command again, seq + 1, marked release, 0.25 s later on its clock
+    sent = [wire.decode_command_pose(d) for k, d in fake.puts if k == keys.cmd_pose]
+    assert [(c.seq, c.operator, c.release) for c in sent] == [(41, "alice@1f", False), (42, "alice@1f", True)]
+    assert sent[1].t == pytest.approx(7.25) and sent[1].pose.tolist() == sent[0].pose.tolist()

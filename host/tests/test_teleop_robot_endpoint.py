@@ -54,6 +54,45 @@ def test_sequence_wraps_modulo_2_32():
     assert gate.admit(cmd(2**31 - 1, 0.0), 0.0)
 
 
+def op_cmd(operator, seq, t, release=False):
+    return RobotCommand(seq=seq, t=t, pose=POSE, operator=operator, release=release)
+
+
+def test_one_operator_controls_another_is_refused_until_the_lease_runs_out_exactly():
+    gate = CommandGate(lease=0.5)
+    assert gate.admit(op_cmd("alice", 500, 10.0), now=10.0) and gate.controller == "alice"
+    assert not gate.admit(op_cmd("bob", 1, 10.0), now=10.0)  # alice is live
+    assert not gate.admit(op_cmd("bob", 2, 10.5), now=10.5)  # exactly the lease after alice's last: still hers
+    assert gate.counters.not_controller == 2
+    # one ulp past the lease: the robot is free and bob's stream starts at his own seq 3,
+    # which is "older" than alice's 500 but is his first
+    assert gate.admit(op_cmd("bob", 3, 10.5), now=np.nextafter(10.5, 11.0))
+    assert gate.controller == "bob" and gate.counters.claims == 2 and gate.last_seq == 3
+    assert not gate.admit(op_cmd("alice", 501, 10.6), now=10.6)  # now she is the one refused
+
+
+def test_a_release_hands_control_over_at_once_and_the_next_operator_has_his_own_clock():
+    gate = CommandGate(stale_after=0.1)
+    for k in range(1, 101):
+        assert gate.admit(op_cmd("alice", k, 1000.0 + k * 1e-3), now=5.0 + k * 1e-3)  # her clock: 995 s ahead
+    assert gate.admit(op_cmd("alice", 101, 1000.101, release=True), now=5.101)
+    assert gate.controller is None
+    # bob's clock is 995 s behind alice's: judged against his own best delay, not hers
+    # (against hers his commands would be 995 s stale), and his seq 1 is his first
+    assert gate.admit(op_cmd("bob", 1, 5.0), now=5.102) and gate.controller == "bob"
+    assert gate.admit(op_cmd("bob", 2, 5.001), now=5.103)
+    assert not gate.admit(op_cmd("bob", 3, 5.002), now=5.104 + 0.1 + 1e-6)  # stale by his own measure
+    assert gate.counters.claims == 2 and gate.counters.stale == 1 and gate.counters.out_of_order == 0
+
+
+def test_a_refused_operator_does_not_extend_the_controllers_lease():
+    gate = CommandGate(lease=0.5)
+    assert gate.admit(op_cmd("alice", 1, 0.0), now=0.0)
+    for k in range(1, 60):  # bob keeps sending for 0.59 s: alice's lease runs from her own last command
+        gate.admit(op_cmd("bob", k, k * 0.01), now=k * 0.01)
+    assert gate.controller == "bob" and gate.counters.not_controller == 50  # refused up to t = 0.50 inclusive
+
+
 class _Driver(RobotDriver):
     def __init__(self):
         self.commands, self.holds, self.t = [], [], 0.0
@@ -93,6 +132,35 @@ def test_server_holds_one_period_after_the_silence_timeout_exactly():
     # the status message says so, with the robot-clock times
     status = [d for k, d in session.puts if k.endswith("state/status")]
     assert status, "the state was published"
+
+
+def test_server_holds_when_the_controller_hands_over_and_says_who_controls():
+    from cinegen.teleop.net import wire
+
+    now = [0.0]
+    session, driver = FakeSession(), _Driver()
+    server = RobotServer(driver, session, "r", clock=lambda: now[0], state_every=1)
+    cb = session.callbacks["cinegen/v1/r/cmd/pose"]
+
+    def status():
+        return wire.decode_status([d for k, d in session.puts if k.endswith("state/status")][-1]).values
+
+    cb(Sample(wire.encode_command_pose(op_cmd("alice", 7, 0.0))))
+    server._tick()
+    assert driver.commands == [7] and status()["controller"] == "alice"
+    cb(Sample(wire.encode_command_pose(op_cmd("bob", 1, 0.0))))  # refused: alice controls
+    now[0] = 1e-3
+    server._tick()
+    assert driver.commands == [7] and status()["not_controller"] == "1"
+    cb(Sample(wire.encode_command_pose(op_cmd("alice", 8, 2e-3, release=True))))
+    now[0] = 2e-3
+    server._tick()
+    assert driver.commands == [7, 8] and "alice handed control back" in driver.holds[-1][1]
+    assert status()["controller"] == ""  # free
+    cb(Sample(wire.encode_command_pose(op_cmd("bob", 2, 3e-3))))
+    now[0] = 3e-3
+    server._tick()
+    assert driver.commands == [7, 8, 2] and status()["controller"] == "bob" and status()["claims"] == "2"
 
 
 def test_server_drops_garbage_and_counts_it():

@@ -110,19 +110,23 @@ def _stamp_ns(t: float) -> int:
     return int(round(t * 1e9))
 
 
+operators = st.one_of(st.just(""), st.from_regex(r"\A[A-Za-z0-9_.@:-]{1,64}\Z"))
+
+
 @settings(max_examples=200, deadline=None)
-@given(seq=seqs, t=times, pose=vec(7), clutched=st.booleans())
-def test_command_pose_decodes_with_an_independent_cdr(seq, t, pose, clutched):
-    cmd = RobotCommand(seq=seq, t=t, pose=pose, clutched=clutched)
+@given(seq=seqs, t=times, pose=vec(7), clutched=st.booleans(), operator=operators, release=st.booleans())
+def test_command_pose_decodes_with_an_independent_cdr(seq, t, pose, clutched, operator, release):
+    cmd = RobotCommand(seq=seq, t=t, pose=pose, clutched=clutched, operator=operator, release=release)
     data = wire.encode_command_pose(cmd)
     msg = PoseStamped.deserialize(data)
     assert msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec == _stamp_ns(t)
-    assert msg.header.frame_id == f"world;seq={seq}" + (";clutched" if clutched else "")
+    assert msg.header.frame_id == (f"world;seq={seq}" + (f";op={operator}" if operator else "")
+                                   + (";clutched" if clutched else "") + (";release" if release else ""))
     p, o = msg.pose.position, msg.pose.orientation
     assert [p.x, p.y, p.z, o.x, o.y, o.z, o.w] == pose.tolist()
     # and back through our own decoder
     back = wire.decode_command_pose(data)
-    assert (back.seq, back.clutched) == (seq, clutched)
+    assert (back.seq, back.clutched, back.operator, back.release) == (seq, clutched, operator, release)
     assert back.pose.tolist() == pose.tolist()
     assert _stamp_ns(back.t) == _stamp_ns(t)
     # the independent encoder's bytes decode the same with ours
@@ -187,6 +191,21 @@ def test_garbage_is_a_wire_error_never_a_crash(data):
             decode(data)
         except wire.WireError:
             pass
+
+
+@pytest.mark.parametrize("operator", ["a" * 65, "al ice", "bob;release", "é"])
+def test_an_operator_id_outside_its_alphabet_or_length_is_refused_when_sent(operator):
+    with pytest.raises(wire.WireError, match="operator id"):
+        wire.encode_command_pose(RobotCommand(seq=1, t=0.0, pose=np.zeros(7), operator=operator))
+
+
+def test_a_tag_with_its_parts_out_of_order_is_a_wire_error():
+    cmd = RobotCommand(seq=1, t=0.0, pose=np.array([0, 0, 0, 0, 0, 0, 1.0]))
+    good = wire.encode_command_pose(cmd)
+    msg = PoseStamped.deserialize(good)
+    msg.header.frame_id = "world;seq=1;release;op=alice"  # release must come last
+    with pytest.raises(wire.WireError, match="in that order"):
+        wire.decode_command_pose(msg.serialize())
 
 
 def test_a_state_tag_is_not_a_command():

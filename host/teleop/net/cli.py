@@ -19,8 +19,8 @@ import threading
 import time
 
 from cinegen.errors import CinegenError
-from cinegen.teleop.net.zconfig import (DEFAULT_ENDPOINT, Access, NetConfigError, check_endpoint, is_loopback,
-                                        zenoh_reason)
+from cinegen.teleop.net.zconfig import (DEFAULT_CONTROL_LEASE, DEFAULT_ENDPOINT, Access, NetConfigError,
+                                        check_endpoint, is_loopback, zenoh_reason)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,6 +35,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--silence-timeout", type=float, default=0.05, help="hold after this long without a command (s)")
     parser.add_argument("--stale-after", type=float, default=0.1, help="drop commands this much later than the link's best (s)")
     parser.add_argument("--state-rate", type=float, default=250.0, help="state messages per second (default 250)")
+    parser.add_argument("--control-lease", type=float, default=DEFAULT_CONTROL_LEASE,
+                        help="an operator silent this long loses control of the robot, which another may then "
+                             f"take (s, default {DEFAULT_CONTROL_LEASE:g})")
     parser.add_argument("--duration", type=float, help="stop after this many seconds")
     from cinegen.pacing import add_realtime_arguments
 
@@ -123,7 +126,7 @@ def run(args) -> int:
     name = args.name or rid
     keys = Keys(name)
     for label, v in (("--silence-timeout", args.silence_timeout), ("--stale-after", args.stale_after),
-                     ("--state-rate", args.state_rate)):
+                     ("--state-rate", args.state_rate), ("--control-lease", args.control_lease)):
         if not v > 0:
             raise CinegenError(f"{label} must be > 0, got {v:g}")
     robot = world.robots[rid]
@@ -138,7 +141,7 @@ def run(args) -> int:
     every = max(1, round(1.0 / (args.state_rate * sim.period)))
     server = RobotServer(sim, session, name, silence_timeout=args.silence_timeout, stale_after=args.stale_after,
                          state_every=every, joint_names=[f"q{i}" for i in range(robot.model.nq)], realtime=priority,
-                         cpu=cpu).start()
+                         cpu=cpu, control_lease=args.control_lease).start()
     print(f"robot {name} ({rid}, {robot.model.nq} joints) on {args.zenoh}: commands {keys.cmd_all}, "
           f"state {keys.state_all}, loop {server.loop.scheduling}", flush=True)
     t_end = None if args.duration is None else time.monotonic() + args.duration
@@ -150,5 +153,6 @@ def run(args) -> int:
         c = server.counters()
         session.close()
         print(f"robot {name} stopped, holding: {c.applied} commands applied, {c.stale} stale, "
-              f"{c.out_of_order} out of order, {c.malformed} malformed, {c.holds} holds", flush=True)
+              f"{c.out_of_order} out of order, {c.malformed} malformed, {c.holds} holds, "
+              f"{c.claims} operators in control, {c.not_controller} refused (another operator controlled)", flush=True)
     return 0

@@ -1,10 +1,13 @@
 """`RemoteRobot`: the operator station's side of a `cinegen robot` endpoint over Zenoh.
 
-`command()` serializes and puts (Zenoh queues it; nothing waits for the robot);
+`command()` serializes and puts (Zenoh queues it; nothing waits for the robot), naming
+this operator (`operator`: the robot obeys one at a time); `release()`, also done by
+`close()`, hands control back; `controlled_by_other` names another operator in control;
 `state()` returns the newest state, assembled from what has arrived. A state is complete
 when its JointState and tool pose of one instant (same header.stamp) are both here; the
 wrench of that instant goes with them. `feedback_gain()` is how much of the reaction the
-operator should feel: it fades to 0 when the robot falls silent (fade.py). `tap(key,
+operator should feel: it fades to 0 when the robot falls silent (fade.py), or when
+another operator controls it (its states then describe someone else's robot). `tap(key,
 payload, t)`, when given, sees every payload sent and received (a recorder).
 
 Nothing runs in Zenoh's own threads: each key's samples wait in a ring channel (the
@@ -16,6 +19,7 @@ lock past the device's 50 ms heartbeat timeout (seen beside the test suite on 2 
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
@@ -24,7 +28,7 @@ import numpy as np
 
 from cinegen.teleop.net import wire
 from cinegen.teleop.net.fade import FeedbackFade
-from cinegen.teleop.robot_side import RobotCommand, RobotEndpoint, RobotState, RobotStatus
+from cinegen.teleop.robot_side import SEQ_MOD, RobotCommand, RobotEndpoint, RobotState, RobotStatus
 
 log = logging.getLogger(__name__)
 
@@ -33,18 +37,30 @@ log = logging.getLogger(__name__)
 RING_CAPACITY = 16
 
 
+def _session_id(session) -> str:
+    """The Zenoh session's id (hex), or a random one for a stand-in session without it."""
+    try:
+        return str(session.info.zid())
+    except AttributeError:
+        import uuid
+
+        return uuid.uuid4().hex[:16]
+
+
 class RemoteRobot(RobotEndpoint):
     def __init__(self, session, robot: str, *, nq: int | None = None, own_session: bool = False,
                  fade: FeedbackFade | None = None, follows_rotation: bool = True, tap=None, clock=time.monotonic,
-                 wall_stamps: bool = False):
+                 wall_stamps: bool = False, operator: str | None = None):
         """follows_rotation: whether the robot tracks the target's orientation (the
         reaction's rotational spring, stage 4); fade: the silence rule (default
         FeedbackFade()); clock: the operator's clock of arrivals and the fade;
         wall_stamps: stamp commands with the wall clock when sent instead of their `t`
-        (a TeleopSession's t is relative to its start)."""
+        (a TeleopSession's t is relative to its start); operator: this operator's id in
+        every command (default: the Zenoh session's id, unique per session)."""
         import zenoh
 
         self.session, self.own_session = session, own_session
+        self.operator = operator or _session_id(session)
         self.follows_rotation = follows_rotation
         self.fade = fade or FeedbackFade()
         self.clock = clock
@@ -53,6 +69,10 @@ class RemoteRobot(RobotEndpoint):
         # operator clock when the newest state was assembled (taken from its ring: at most
         # one pull period after it arrived)
         self._last_arrival: float | None = None
+        # ... and of the newest one while this operator controls the robot (or nobody does):
+        # the fade's clock, so that feedback fades out when another operator takes over
+        self._last_own_arrival: float | None = None
+        self._last_command: RobotCommand | None = None  # the next seq of a release follows it
         self.keys = wire.Keys(robot)
         self._lock = threading.Lock()  # threads that ask for a state (the loop, a viewer)
         # the parts of the instants not yet complete, by stamp: the four keys arrive on
@@ -130,6 +150,13 @@ class RemoteRobot(RobotEndpoint):
             reason=rep.reason if rep is not None else "no status from the robot yet")
         self._states += 1
         self._last_arrival = self.clock()
+        if self._controller_other() is None:
+            self._last_own_arrival = self._last_arrival
+
+    def _controller_other(self) -> str | None:
+        """The operator controlling the robot if it is another one (the newest status)."""
+        who = self._status.values.get("controller", "") if self._status is not None else ""
+        return who if who not in ("", self.operator) else None
 
     def commands_routed(self) -> bool:
         """Whether the robot's command subscription is known here (Zenoh's matching
@@ -158,13 +185,33 @@ class RemoteRobot(RobotEndpoint):
         # RobotCommand.t is its own relative clock)
         t = time.time() if self.wall_stamps else None
         if cmd.joints is not None:
-            key, data = self.keys.cmd_joints, wire.encode_command_joints(cmd, t=t)
+            key, data = self.keys.cmd_joints, wire.encode_command_joints(cmd, t=t, operator=self.operator)
             self._joints.put(data)
         else:
-            key, data = self.keys.cmd_pose, wire.encode_command_pose(cmd, t=t)
+            key, data = self.keys.cmd_pose, wire.encode_command_pose(cmd, t=t, operator=self.operator)
             self._pose.put(data)
+        self._last_command, self._last_command_at = cmd, self.clock()
         if self.tap is not None:
             self.tap(key, data, time.time())
+
+    def release(self) -> None:
+        """Hand control of the robot back: the last command again, marked `;release`, with
+        the next seq (the robot holds there and takes the next operator's commands). Once;
+        nothing if no command was sent."""
+        last, self._last_command = self._last_command, None
+        if last is not None and not self._closed:
+            # its t on the last command's clock, as much later as it is sent: not stale
+            t = last.t + (self.clock() - self._last_command_at)
+            self.command(dataclasses.replace(last, seq=(last.seq + 1) % SEQ_MOD, t=t, release=True))
+            self._last_command = None
+
+    @property
+    def controlled_by_other(self) -> str | None:
+        """The id of the operator controlling the robot when it is not this one (None:
+        this operator controls it, or nobody does)."""
+        with self._lock:
+            self._pull()
+            return self._controller_other()
 
     def state(self) -> RobotState:
         """The newest complete state (taking what has arrived first)."""
@@ -189,12 +236,16 @@ class RemoteRobot(RobotEndpoint):
         """1 while the robot's states come, fading to 0 once they stop (fade.py)."""
         with self._lock:
             self._pull()
-        return self.fade.update(self.clock(), self._last_arrival)
+        return self.fade.update(self.clock(), self._last_own_arrival)
 
     def close(self) -> None:
-        """Stop commanding (the endpoint holds by its own timeout); idempotent."""
+        """Hand control back and stop commanding (the endpoint holds); idempotent."""
         if self._closed:
             return
+        try:
+            self.release()
+        except Exception as exc:  # noqa: BLE001  (a closing session: the robot's lease frees it)
+            log.debug("release on close: %s", exc)
         with self._lock:  # not while another thread pulls
             self._closed = True
             for _name, sub in self._subs:

@@ -6,8 +6,13 @@
 controller, answers `state()` from its sensors, and stops on `hold()`. The server keeps
 the network's rules so that no driver has to:
 
-- a command whose sequence number is not newer than the last one applied is dropped
-  (`out_of_order`), and one older than `stale_after` is dropped (`stale`);
+- one operator controls the robot at a time: the first command while nobody does claims
+  control; another operator's commands are dropped (`not_controller`) until the
+  controller hands control back (its last command carries `;release`: `cinegen teleop`
+  sends it when it stops) or falls silent for `control_lease` (1 s);
+- a command whose sequence number is not newer than the controller's last one applied is
+  dropped (`out_of_order`), and one older than `stale_after` is dropped (`stale`); each
+  controller's commands are a stream of their own (its sequence numbers and its clock);
 - after `silence_timeout` without a valid command the driver is told to hold, and the
   status says why, within one period of the timeout (measured on the robot's clock);
 - the state is published every `state_every` periods: JointState, tool PoseStamped,
@@ -29,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cinegen.teleop.net import wire
+from cinegen.teleop.net.zconfig import DEFAULT_CONTROL_LEASE
 from cinegen.teleop.robot_side import RobotCommand, RobotEndpoint, RobotState, seq_newer
 
 log = logging.getLogger(__name__)
@@ -65,6 +71,8 @@ class RobotDriver(RobotEndpoint):
         self.hold("endpoint closed")
 
 
+
+
 @dataclass
 class GateCounters:
     received: int = 0
@@ -73,20 +81,36 @@ class GateCounters:
     stale: int = 0
     malformed: int = 0
     holds: int = 0
+    not_controller: int = 0  # commands of an operator while another one controls
+    claims: int = 0  # times an operator took control of a free robot
 
 
 @dataclass
 class CommandGate:
-    """Sequence and age checks of incoming commands (robot clock: `now`, s)."""
+    """Who may command (one operator at a time), then the sequence and age checks of that
+    operator's commands (robot clock: `now`, s)."""
 
     stale_after: float = 0.1
+    lease: float = DEFAULT_CONTROL_LEASE
     counters: GateCounters = field(default_factory=GateCounters)
+    controller: str | None = None  # the operator in control, None: the robot is free
     last_seq: int | None = None
     best_delay: float | None = None  # smallest rx - t seen (includes the clock offset)
+    last_rx: float | None = None  # `now` of the controller's last applied command
 
     def admit(self, cmd: RobotCommand, now: float) -> bool:
         c = self.counters
         c.received += 1
+        if self.controller is not None and cmd.operator != self.controller:
+            if self.last_rx is not None and now - self.last_rx <= self.lease:
+                c.not_controller += 1
+                return False
+            self.controller = None  # silent past its lease: the robot is free
+        if self.controller is None:
+            # a new controller's stream: its own sequence numbers, its own clock offset
+            # (a second operator starting at seq 1 is not "out of order" after the first)
+            self.controller, self.last_seq, self.best_delay = cmd.operator, None, None
+            c.claims += 1
         delay = now - cmd.t
         if self.best_delay is None or delay < self.best_delay:
             self.best_delay = delay
@@ -96,8 +120,10 @@ class CommandGate:
         if delay - self.best_delay > self.stale_after:
             c.stale += 1
             return False
-        self.last_seq = cmd.seq
+        self.last_seq, self.last_rx = cmd.seq, now
         c.applied += 1
+        if cmd.release:  # applied (the last target), then the robot is free
+            self.controller = None
         return True
 
 
@@ -106,7 +132,7 @@ class RobotServer:
 
     def __init__(self, driver: RobotDriver, session, robot: str, *, silence_timeout: float = 0.05,
                  stale_after: float = 0.1, state_every: int = 4, joint_names=None, clock=time.monotonic,
-                 realtime: int | None = None, cpu: int | None = None):
+                 realtime: int | None = None, cpu: int | None = None, control_lease: float = DEFAULT_CONTROL_LEASE):
         from cinegen.pacing import PacedLoop
 
         self.driver, self.session = driver, session
@@ -116,7 +142,8 @@ class RobotServer:
         self.state_every = max(1, int(state_every))
         self.joint_names = joint_names
         self.clock = clock
-        self.gate = CommandGate(stale_after=stale_after)
+        self.gate = CommandGate(stale_after=stale_after, lease=control_lease)
+        self._refused: set[str] = set()  # operators already logged as refused (once each, not per command)
         self._lock = threading.Lock()
         self._rx_lock = threading.Lock()  # one thread at a time empties the command rings
         self._pending: RobotCommand | None = None
@@ -156,9 +183,16 @@ class RobotServer:
             log.warning("command dropped: %s", exc)
             return
         with self._lock:
+            before = self.gate.counters.not_controller
             if self.gate.admit(cmd, self._wall(now)):
                 self._pending = cmd
                 self._last_valid_rx = now
+            refused = self.gate.counters.not_controller > before and cmd.operator not in self._refused
+            if refused and len(self._refused) < 64:
+                self._refused.add(cmd.operator)
+            controller = self.gate.controller
+        if refused:
+            log.warning("commands of operator %r refused: operator %r controls the robot", cmd.operator, controller)
 
     def _wall(self, now_monotonic: float) -> float:
         # commands carry the operator's wall clock (ROS stamps are epoch time); the gate
@@ -184,6 +218,9 @@ class RobotServer:
         if cmd is not None:
             self.driver.command(cmd)
             self._holding = False
+            if cmd.release:  # its operator handed control back: hold there until the next one
+                self._holding = True
+                self.driver.hold(f"operator {cmd.operator or '(anonymous)'} handed control back")
         elif not self._holding and (last is None or now - last > self.silence_timeout):
             self._holding = True
             self.hold_at, self.silent_since = now, last
@@ -201,6 +238,10 @@ class RobotServer:
             c = self.gate.counters
             values = {"received": c.received, "applied": c.applied, "out_of_order": c.out_of_order,
                       "stale": c.stale, "malformed": c.malformed, "holds": c.holds,
+                      # "" while nobody controls; a sender naming no operator is "(anonymous)"
+                      "controller": "" if self.gate.controller is None else (self.gate.controller or "(anonymous)"),
+                      "not_controller": c.not_controller,
+                      "claims": c.claims,
                       "hold_at": "" if self.hold_at is None else repr(self.hold_at),
                       "silent_since": "" if self.silent_since is None else repr(self.silent_since)}
         parts = wire.encode_state(state, self.robot, names=self.joint_names, effort=self.driver.effort_now(),

@@ -13,9 +13,11 @@ is that table as code.
     cinegen/v1/<robot>/state/status    diagnostic_msgs/msg/DiagnosticStatus robot -> operator
 
 ROS 2 headers have no sequence number, so ours rides in `header.frame_id` after the frame
-name: "world;seq=17" on a command ("world;seq=17;clutched" while the operator indexes),
-"world;ack=17" on a state message (the last command the robot applied). `header.stamp` is
-the sender's clock: the operator's for a command, the robot's for its state.
+name: "world;seq=17" on a command, "world;ack=17" on a state message (the last command the
+robot applied). A command also names its operator ("world;seq=17;op=alice-3f2a", the
+endpoint's one controller at a time) and may end in ";clutched" (the operator indexes) and
+";release" (the operator's last command: it hands control back). `header.stamp` is the
+sender's clock: the operator's for a command, the robot's for its state.
 """
 
 from __future__ import annotations
@@ -41,7 +43,9 @@ STATUS = "diagnostic_msgs/msg/DiagnosticStatus"
 # status <-> diagnostic level (OK 0, WARN 1, ERROR 2, STALE 3)
 _LEVEL = {RobotStatus.TRACKING: 0, RobotStatus.LIMITED: 1, RobotStatus.HOLDING: 1, RobotStatus.FAULT: 2}
 _ROBOT_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_-]*$")
-_FRAME_TAG = re.compile(r"^(?P<frame>[^;]*)(?:;(?P<key>seq|ack)=(?P<n>\d+))(?P<clutched>;clutched)?$")
+OPERATOR = r"[A-Za-z0-9_.@:-]{1,64}"  # an operator id: the user name and the Zenoh session id
+_FRAME_TAG = re.compile(rf"^(?P<frame>[^;]*);(?P<key>seq|ack)=(?P<n>\d+)(?:;op=(?P<op>{OPERATOR}))?"
+                        r"(?P<clutched>;clutched)?(?P<release>;release)?$")
 
 
 class WireError(CinegenError):
@@ -128,11 +132,32 @@ def _header(t: float, frame_id: str):
     return _msg("std_msgs/msg/Header")(stamp=stamp(t), frame_id=frame_id)
 
 
-def _tag(header) -> tuple[str, str, int, bool]:
+@dataclass(frozen=True)
+class Tag:
+    """What a header's frame_id carries besides the frame name."""
+
+    frame: str
+    key: str  # "seq" (a command) or "ack" (a state)
+    n: int
+    operator: str = ""  # "" from a sender that names none (one anonymous operator)
+    clutched: bool = False
+    release: bool = False
+
+
+def _tag(header) -> Tag:
     m = _FRAME_TAG.match(header.frame_id)
     if m is None:
-        raise WireError(f"header.frame_id {header.frame_id!r} carries no ';seq=N' or ';ack=N'")
-    return m["frame"], m["key"], int(m["n"]) & 0xFFFFFFFF, m["clutched"] is not None
+        raise WireError(f"header.frame_id {header.frame_id!r} carries no ';seq=N' or ';ack=N' "
+                        "(then ';op=ID', ';clutched', ';release', in that order)")
+    return Tag(m["frame"], m["key"], int(m["n"]) & 0xFFFFFFFF, m["op"] or "", m["clutched"] is not None,
+               m["release"] is not None)
+
+
+def _command_tag(cmd: RobotCommand, operator: str) -> str:
+    if operator and not re.fullmatch(OPERATOR, operator):
+        raise WireError(f"operator id {operator!r}: use 1-64 of A-Z a-z 0-9 _ . @ : -")
+    return (f"{WORLD_FRAME};seq={cmd.seq & 0xFFFFFFFF}" + (f";op={operator}" if operator else "")
+            + (";clutched" if cmd.clutched else "") + (";release" if cmd.release else ""))
 
 
 def _pose_msg(pose: np.ndarray):
@@ -164,39 +189,45 @@ def _joint_names(n: int, names=None) -> list[str]:
 
 
 # --- commands ---------------------------------------------------------------------------------
-def encode_command_pose(cmd: RobotCommand, t: float | None = None) -> bytes:
-    """t: the stamp (default cmd.t), e.g. the wall clock for a session's relative clock."""
-    tag = f"{WORLD_FRAME};seq={cmd.seq & 0xFFFFFFFF}" + (";clutched" if cmd.clutched else "")
+def encode_command_pose(cmd: RobotCommand, t: float | None = None, operator: str | None = None) -> bytes:
+    """t: the stamp (default cmd.t), e.g. the wall clock for a session's relative clock;
+    operator: who sends it (default cmd.operator)."""
+    tag = _command_tag(cmd, cmd.operator if operator is None else operator)
     return _serialize(_msg(POSE)(header=_header(cmd.t if t is None else t, tag), pose=_pose_msg(cmd.pose)), POSE)
 
 
-def encode_command_joints(cmd: RobotCommand, names=None, t: float | None = None) -> bytes:
+def encode_command_joints(cmd: RobotCommand, names=None, t: float | None = None, operator: str | None = None) -> bytes:
     """The joint-space target of a command (its `joints`); velocity carries nothing."""
     if cmd.joints is None:
         raise WireError("the command has no joint target")
     q = np.asarray(cmd.joints, dtype=float)
-    tag = f"{WORLD_FRAME};seq={cmd.seq & 0xFFFFFFFF}" + (";clutched" if cmd.clutched else "")
+    tag = _command_tag(cmd, cmd.operator if operator is None else operator)
     msg = _msg(JOINTS)(header=_header(cmd.t if t is None else t, tag), name=_joint_names(q.size, names), position=q,
                        velocity=np.zeros(0), effort=np.zeros(0))
     return _serialize(msg, JOINTS)
 
 
+def _command_tag_of(msg) -> Tag:
+    tag = _tag(msg.header)
+    if tag.key != "seq":
+        raise WireError(f"a command carries ';seq=N' in header.frame_id, got {msg.header.frame_id!r}")
+    return tag
+
+
 def decode_command_pose(data: bytes) -> RobotCommand:
     msg = _deserialize(data, POSE)
-    _frame, key, seq, clutched = _tag(msg.header)
-    if key != "seq":
-        raise WireError(f"a command carries ';seq=N' in header.frame_id, got {msg.header.frame_id!r}")
-    return RobotCommand(seq=seq, t=seconds(msg.header.stamp), pose=_pose7(msg.pose), clutched=clutched)
+    tag = _command_tag_of(msg)
+    return RobotCommand(seq=tag.n, t=seconds(msg.header.stamp), pose=_pose7(msg.pose), clutched=tag.clutched,
+                        operator=tag.operator, release=tag.release)
 
 
 def decode_command_joints(data: bytes, pose: np.ndarray) -> RobotCommand:
     """A joint command; `pose` fills RobotCommand.pose (the robot's own tool pose)."""
     msg = _deserialize(data, JOINTS)
-    _frame, key, seq, clutched = _tag(msg.header)
-    if key != "seq":
-        raise WireError(f"a command carries ';seq=N' in header.frame_id, got {msg.header.frame_id!r}")
-    return RobotCommand(seq=seq, t=seconds(msg.header.stamp), pose=np.asarray(pose, dtype=float),
-                        joints=np.array(msg.position, dtype=float), clutched=clutched)
+    tag = _command_tag_of(msg)
+    return RobotCommand(seq=tag.n, t=seconds(msg.header.stamp), pose=np.asarray(pose, dtype=float),
+                        joints=np.array(msg.position, dtype=float), clutched=tag.clutched, operator=tag.operator,
+                        release=tag.release)
 
 
 # --- state ------------------------------------------------------------------------------------
@@ -242,7 +273,8 @@ class StatusReport:
 def decode_joints(data: bytes) -> tuple[float, int, np.ndarray, np.ndarray | None, np.ndarray | None]:
     """(t, ack, q, dq or None, effort or None) of a state/joints message."""
     msg = _deserialize(data, JOINTS)
-    _frame, key, ack, _ = _tag(msg.header)
+    tag = _tag(msg.header)
+    key, ack = tag.key, tag.n
     if key != "ack":
         raise WireError(f"a state carries ';ack=N' in header.frame_id, got {msg.header.frame_id!r}")
     dq = np.array(msg.velocity, dtype=float) if len(msg.velocity) else None
@@ -252,15 +284,13 @@ def decode_joints(data: bytes) -> tuple[float, int, np.ndarray, np.ndarray | Non
 
 def decode_tool(data: bytes) -> tuple[float, int, np.ndarray]:
     msg = _deserialize(data, POSE)
-    _frame, _key, ack, _ = _tag(msg.header)
-    return seconds(msg.header.stamp), ack, _pose7(msg.pose)
+    return seconds(msg.header.stamp), _tag(msg.header).n, _pose7(msg.pose)
 
 
 def decode_wrench(data: bytes) -> tuple[float, int, np.ndarray]:
     msg = _deserialize(data, WRENCH)
-    _frame, _key, ack, _ = _tag(msg.header)
     f, tq = msg.wrench.force, msg.wrench.torque
-    return seconds(msg.header.stamp), ack, np.array([f.x, f.y, f.z, tq.x, tq.y, tq.z])
+    return seconds(msg.header.stamp), _tag(msg.header).n, np.array([f.x, f.y, f.z, tq.x, tq.y, tq.z])
 
 
 def decode_status(data: bytes) -> StatusReport:

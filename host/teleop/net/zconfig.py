@@ -15,6 +15,9 @@ from dataclasses import dataclass, field
 from cinegen.errors import CinegenError
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+# s: a controlling operator silent this long loses control and another may take it (the
+# robot held after its 50 ms silence timeout long before); who may command at all is Access
+DEFAULT_CONTROL_LEASE = 1.0
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic)/(\[[0-9a-fA-F:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 
 
