@@ -36,8 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stale-after", type=float, default=0.1, help="drop commands this much later than the link's best (s)")
     parser.add_argument("--state-rate", type=float, default=250.0, help="state messages per second (default 250)")
     parser.add_argument("--control-lease", type=float, default=DEFAULT_CONTROL_LEASE,
-                        help="an operator silent this long loses control of the robot, which another may then "
-                             f"take (s, default {DEFAULT_CONTROL_LEASE:g})")
+                        help="an operator silent this long may be replaced: another operator's command then "
+                             f"takes control of the robot (s, default {DEFAULT_CONTROL_LEASE:g})")
     parser.add_argument("--duration", type=float, help="stop after this many seconds")
     from cinegen.pacing import add_realtime_arguments
 
