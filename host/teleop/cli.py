@@ -203,12 +203,10 @@ def run(args) -> int:
 def connect_remote(args, rid: str, robot):
     """The RemoteRobot of --robot-endpoint, once its first state is here; bad settings
     and an endpoint that does not answer are one line each."""
-    import zenoh
-
     from cinegen.teleop.net.fade import DEFAULT_SILENCE, FeedbackFade
     from cinegen.teleop.net.remote import RemoteRobot
     from cinegen.teleop.net.wire import OPERATOR, Keys
-    from cinegen.teleop.net.zconfig import check_endpoint, session_config, zenoh_reason
+    from cinegen.teleop.net.zconfig import check_endpoint, open_session
 
     endpoint = check_endpoint(args.robot_endpoint)
     name = Keys(args.robot_name or rid).robot
@@ -216,19 +214,7 @@ def connect_remote(args, rid: str, robot):
     for label, v in (("--robot-silence", silence), ("--robot-wait", args.robot_wait)):
         if not v > 0:
             raise CinegenError(f"{label} must be > 0 s, got {v:g}")
-    password = None
-    if args.password_file:
-        try:
-            with open(args.password_file) as fh:
-                password = fh.readline().rstrip("\n")
-        except OSError as exc:
-            raise CinegenError(f"{args.password_file}: cannot read the password file: {exc.strerror}") from None
-    if (args.user is None) != (password is None):
-        raise CinegenError("--user and --password-file go together")
-    try:
-        session = zenoh.open(session_config(connect=[endpoint], user=args.user, password=password))
-    except zenoh.ZError as exc:
-        raise CinegenError(f"cannot open a Zenoh session to {endpoint}: {zenoh_reason(exc)}") from None
+    session = open_session(endpoint, args.user, args.password_file)
     zid = str(session.info.zid())
     operator = f"{args.user}@{zid}" if args.user and re.fullmatch(OPERATOR, f"{args.user}@{zid}") else zid
     remote = RemoteRobot(session, name, nq=robot.model.nq, own_session=True, fade=FeedbackFade(silence=silence),

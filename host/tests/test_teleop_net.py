@@ -224,6 +224,36 @@ def test_cinegen_teleop_refuses_in_one_line_to_start_on_a_robot_another_operator
         alice.close()
 
 
+def test_a_ui_viewer_follows_the_robot_an_operator_drives_and_commands_nothing(loopback_robot):
+    from cinegen.teleop.net.remote import RemoteRobot
+    from cinegen.teleop.net.zconfig import open_session
+    from cinegen.ui.app import UiApp, UiOptions
+    from cinegen.ui.follow import FollowBridge
+
+    alice = operator(loopback_robot)
+    app = UiApp(ROBOT_FILE, UiOptions(port=free_port(), watch=False, loop_process=False, realtime=None))
+    viewer = RemoteRobot(open_session(loopback_robot), "puma", nq=6, own_session=True, operator="viewer-test")
+    bridge = FollowBridge(app, viewer, loopback_robot)
+    try:
+        assert wait(lambda: alice.states > 0 and alice.commands_routed() and viewer.states > 0)
+        received0 = int(alice.status.values["received"])
+        start = alice.state().tool.copy()
+        goal = drive(alice, start, 1, 400, dz=0.02)
+        assert wait(lambda: np.linalg.norm(alice.state().tool[:3] - goal[:3]) < 1e-3)
+        time.sleep(0.1)  # the robot holds (operator silent): its q stays
+        assert bridge.pump()
+        shown, truth = app._teleop.q, alice.state().q
+        np.testing.assert_allclose(shown, truth, atol=1e-6)  # what the viewer draws is the robot's own q
+        assert bridge.kind == "holding" and f"controlled by {alice.operator}" in bridge.banner.content
+        # every command the robot received was alice's (and her release, below, is one more)
+        assert int(alice.status.values["received"]) - received0 <= 400
+    finally:
+        bridge.stop()
+        viewer.close()
+        alice.close()
+        app.stop()
+
+
 ACCESS = """\
 operators = ["op"]
 viewers = ["view"]

@@ -166,17 +166,20 @@ class RemoteRobot(RobotEndpoint):
         except Exception:  # a closed session
             return False
 
-    def wait_for_state(self, timeout: float) -> bool:
-        """Wait (up to `timeout` s) for the first state and for the robot's command
-        subscription to be known here; whether both came."""
+    def wait_for_state(self, timeout: float, commands: bool = True) -> bool:
+        """Wait (up to `timeout` s) for the first state and, with `commands`, for the
+        robot's command subscription to be known here; whether they came (a viewer, which
+        never commands, waits for the state only)."""
+        def ready():
+            self.state()
+            return bool(self.states and (not commands or self.commands_routed()))
+
         t_end = time.monotonic() + timeout
         while time.monotonic() < t_end:
-            self.state()
-            if self.states and self.commands_routed():
+            if ready():
                 return True
             time.sleep(0.01)
-        self.state()
-        return bool(self.states and self.commands_routed())
+        return ready()
 
     def command(self, cmd: RobotCommand) -> None:
         if self._closed:

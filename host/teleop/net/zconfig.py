@@ -111,3 +111,25 @@ def session_config(*, listen=(), connect=(), user: str | None = None, password: 
     if acl is not None:
         conf.insert_json5("access_control", json.dumps(acl))
     return conf
+
+
+def open_session(endpoint: str, user: str | None = None, password_file: str | None = None):
+    """A Zenoh session connected to a robot endpoint, for an operator (`cinegen teleop
+    --robot-endpoint`) or a viewer (`cinegen ui --follow`): `password_file`'s first line is
+    the password (never on a command line). Bad settings are one line each."""
+    import zenoh
+
+    endpoint = check_endpoint(endpoint)
+    password = None
+    if password_file:
+        try:
+            with open(password_file) as fh:
+                password = fh.readline().rstrip("\n")
+        except OSError as exc:
+            raise NetConfigError(f"{password_file}: cannot read the password file: {exc.strerror}") from None
+    if (user is None) != (password is None):
+        raise NetConfigError("--user and --password-file go together")
+    try:
+        return zenoh.open(session_config(connect=[endpoint], user=user, password=password))
+    except zenoh.ZError as exc:
+        raise NetConfigError(f"cannot open a Zenoh session to {endpoint}: {zenoh_reason(exc)}") from None
