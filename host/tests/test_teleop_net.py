@@ -236,7 +236,7 @@ def test_a_ui_viewer_follows_the_robot_an_operator_drives_and_commands_nothing(l
     bridge = FollowBridge(app, viewer, loopback_robot)
     try:
         assert wait(lambda: alice.states > 0 and alice.commands_routed() and viewer.states > 0)
-        received0 = int(alice.status.values["received"])
+        refused0 = int(alice.status.values["not_controller"])
         start = alice.state().tool.copy()
         goal = drive(alice, start, 1, 400, dz=0.02)
         assert wait(lambda: np.linalg.norm(alice.state().tool[:3] - goal[:3]) < 1e-3)
@@ -245,8 +245,8 @@ def test_a_ui_viewer_follows_the_robot_an_operator_drives_and_commands_nothing(l
         shown, truth = app._teleop.q, alice.state().q
         np.testing.assert_allclose(shown, truth, atol=1e-6)  # what the viewer draws is the robot's own q
         assert bridge.kind == "holding" and f"controlled by {alice.operator}" in bridge.banner.content
-        # every command the robot received was alice's (and her release, below, is one more)
-        assert int(alice.status.values["received"]) - received0 <= 400
+        # a command of the viewer's would have been refused (alice controls) and counted
+        assert int(alice.status.values["not_controller"]) == refused0
     finally:
         bridge.stop()
         viewer.close()
