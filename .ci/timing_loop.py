@@ -34,10 +34,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-# host/docblock.py by its path: this driver runs pytest on the package, it does not import it
-_spec = importlib.util.spec_from_file_location("docblock", ROOT / "host" / "docblock.py")
-docblock = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(docblock)
+
+
+def _by_path(name: str):
+    """host/NAME.py by its path (standard library only): this driver runs pytest on the
+    package, it does not import it."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "host" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+docblock = _by_path("docblock")
+stalls = _by_path("stalls")
 
 OUT = ROOT / "build" / "timing-loop"
 BEGIN, END = "<!-- timing-loop:begin -->", "<!-- timing-loop:end -->"
@@ -149,7 +158,7 @@ def busy(k: int) -> list[subprocess.Popen]:
             for _ in range(k)]
 
 
-def table(loops: list[list[StepResult]], asked: int, load: int, started: dt.datetime) -> str:
+def table(loops: list[list[StepResult]], asked: int, load: int, started: dt.datetime, pauses=None) -> str:
     ran = len(loops)
     passed = sum(1 for steps in loops if all(not s.failed for s in steps))
     tests = sum(s.tests - s.skipped for s in loops[0]) if loops else 0
@@ -170,6 +179,12 @@ def table(loops: list[list[StepResult]], asked: int, load: int, started: dt.date
         lines.append(f"| {name} | {col[0].tests - col[0].skipped} | {col[0].skipped} | "
                      f"{sum(1 for s in col if not s.failed)} of {len(col)} | {secs[len(secs) // 2]:.0f} | "
                      f"{secs[-1]:.0f} | {'; '.join(fails) if fails else 'none'} |")
+    if pauses is not None and pauses.trustworthy:
+        # a test that lost the device's heartbeat in such a pause skips, saying so
+        n, longest = pauses.count(stalls.MACHINE_PAUSE_S), pauses.longest()
+        lines += ["", f"The machine itself stopped running threads for {stalls.MACHINE_PAUSE_S * 1e3:.0f} ms or "
+                      f"more {n} times during the run (longest {longest * 1e3:.0f} ms; a SCHED_FIFO "
+                      f"{stalls.PAUSE_PRIORITY} thread not woken: `cinegen.stalls.MachinePauses`)."]
     return "\n".join(lines)
 
 
@@ -193,6 +208,7 @@ def main(argv=None) -> int:
     adopt_orphans()
     load = busy(args.load)
     keep = {p.pid for p in load}
+    pauses = stalls.MachinePauses().__enter__()  # the whole run: how often the machine itself stopped
     try:
         for n in range(1, args.loops + 1):
             if args.minutes is not None and time.monotonic() - t0 > 60 * args.minutes:
@@ -206,14 +222,15 @@ def main(argv=None) -> int:
                 for f in s.failed:
                     print(f"  FAILED {s.name}: {f}", flush=True)
             if args.doc is not None:  # after every loop: a run cut short still leaves its table
-                write_doc(table(loops, args.loops, args.load, started), args.doc)
+                write_doc(table(loops, args.loops, args.load, started, pauses), args.doc)
     except KeyboardInterrupt:
         print("timing-loop: interrupted; the table counts the loops that finished", flush=True)
     finally:
+        pauses.__exit__(None, None, None)
         for p in load:
             p.kill()
             p.wait()
-    text = table(loops, args.loops, args.load, started)
+    text = table(loops, args.loops, args.load, started, pauses)
     print(text)
     if args.doc is not None and loops:
         write_doc(text, args.doc)

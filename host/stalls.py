@@ -1,5 +1,6 @@
-"""Where every thread was when this process stopped running Python: a diagnostic for
-heartbeat losses (`CINEGEN_STALL_TRACE=FILE`).
+"""Diagnostics for heartbeat losses: where every thread was when this process stopped
+running Python (`StallTrace`, `CINEGEN_STALL_TRACE=FILE`), and when the machine itself
+stopped running threads (`MachinePauses`).
 
 A host that falls silent for 50 ms loses the device's forces (heartbeat_timeout), and
 the device can only say *that* the host was silent. What held it is in the host: a
@@ -69,3 +70,102 @@ class StallTrace:
         faulthandler.cancel_dump_traceback_later()
         if not self._file.closed:
             self._file.close()
+
+
+PAUSE_PRIORITY = 50  # SCHED_FIFO: above every thread of ours (sim 20, loops 10), below the kernel's own (99)
+MACHINE_PAUSE_S = 0.045  # a pause this long explains a 50 ms heartbeat timeout (the host had < 5 ms left)
+
+
+class MachinePauses:
+    """When the machine itself stopped running threads: a SCHED_FIFO 50 thread that sleeps
+    1 ms and records every wake-up later than `over` s, with the hypervisor's steal time
+    (/proc/stat) across it.
+
+    Nothing of ours can keep such a thread off the CPU, so a late wake-up is the machine's:
+    on a virtual machine a vCPU the hypervisor deschedules (measured on the 2-core CI VM: a
+    few ~100 ms pauses an hour, each with +10 ticks of steal). A host stalled that way is
+    silent to the device, and the device's heartbeat timeout is right; a test that sees
+    a heartbeat loss during such a pause can say it was the machine.
+
+        with MachinePauses() as pauses:
+            ...                                    # the timing-sensitive part
+        pauses.longest(t0, t1)                     # (s) the longest pause within [t0, t1] (monotonic)
+
+    Without permission for SCHED_FIFO (`realtime` False) the thread runs at normal
+    priority and its pauses include ordinary scheduling: `trustworthy` says so."""
+
+    def __init__(self, over: float = 0.02):
+        self.over = float(over)
+        self.pauses: list[tuple[float, float, int]] = []  # (monotonic start, length s, steal ticks across)
+        self.realtime = False
+        self._stop = None
+        self._thread = None
+
+    @property
+    def trustworthy(self) -> bool:
+        return self.realtime
+
+    def longest(self, t0: float = float("-inf"), t1: float = float("inf")) -> float:
+        """The longest pause overlapping [t0, t1] (monotonic s), 0.0 when none."""
+        return max((length for start, length, _ in self.pauses if start < t1 and start + length > t0), default=0.0)
+
+    def count(self, at_least: float) -> int:
+        return sum(1 for _, length, _ in self.pauses if length >= at_least)
+
+    def explain_heartbeat_loss(self, output: str, t0: float, t1: float | None = None,
+                               what: str = "the test") -> str | None:
+        """Why a heartbeat timeout named in `output` (a command's or a test's) is the
+        machine's doing, or None: during [t0, t1] (monotonic; t1 default now) nothing
+        could run on this machine for nearly the whole 50 ms timeout, so the device was
+        right and the host's code is not at fault. Only with a real-time watcher: at
+        normal priority a late wake-up is ordinary scheduling, which the host must survive."""
+        longest = self.longest(t0, time.monotonic() if t1 is None else t1)
+        if "heartbeat_timeout" not in output or not self.trustworthy or longest < MACHINE_PAUSE_S:
+            return None
+        steal = max((st for start, length, st in self.pauses if length == longest), default=0)
+        return (f"this machine stopped running threads for {longest * 1e3:.0f} ms while {what} ran (a "
+                f"SCHED_FIFO {PAUSE_PRIORITY} thread was not woken; hypervisor steal +{steal} ticks): the "
+                "device's heartbeat timeout was right, the host's code is not at fault")
+
+    def __enter__(self) -> "MachinePauses":
+        import threading
+
+        self._stop = threading.Event()
+        started = threading.Event()
+        self._thread = threading.Thread(target=self._run, args=(started,), name="machine-pauses", daemon=True)
+        self._thread.start()
+        started.wait(5.0)
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+    @staticmethod
+    def _steal() -> int:
+        """All CPUs' steal time (ticks of USER_HZ, 10 ms); 0 where /proc/stat has none."""
+        try:
+            with open("/proc/stat") as f:
+                return int(f.readline().split()[8])
+        except (OSError, IndexError, ValueError):
+            return 0
+
+    def _run(self, started) -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(PAUSE_PRIORITY))
+            self.realtime = True
+        except (AttributeError, OSError):
+            pass
+        started.set()
+        prev = read_at = time.monotonic()
+        steal = self._steal()
+        while not self._stop.is_set():
+            time.sleep(0.001)
+            now = time.monotonic()
+            if now - prev > self.over:  # the steal since at most a second before the pause
+                s = self._steal()
+                self.pauses.append((prev, now - prev, s - steal))
+                steal, read_at = s, now
+            elif now - read_at >= 1.0:
+                steal, read_at = self._steal(), now
+            prev = now

@@ -33,6 +33,7 @@ from pathlib import Path
 import pytest
 
 from cinegen.sim import _native
+from cinegen.stalls import MachinePauses
 
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ["README.md", "docs/getting-started.md", "docs/teleop-network.md"]
@@ -174,53 +175,63 @@ def test_every_command_line_runs_verbatim_against_a_fresh_sim(fresh_sim, doc):
     tmp, env, port = fresh_sim
     have_arm = (ROOT / "build" / "qemu-an386" / "firmware" / "ports" / "qemu-an386" / "cinegen_an386_slot0.elf").exists()
     failures, skipped, background = [], [], []
-    for line in doc_commands(ROOT / doc):
-        if _skipped(line):
-            continue
-        cmd = line.replace("PORT", str(port))
-        if "qemu-an386" in cmd or (cmd.startswith("cinegen flash app.img") and not have_arm):
-            if not have_arm:
-                if shutil.which("arm-none-eabi-gcc") is not None:
-                    failures.append(f"{line}\n  the ARM images are not built: make arm-images")
-                skipped.append(line)
+    machine = None
+    with MachinePauses() as pauses:
+        for line in doc_commands(ROOT / doc):
+            if _skipped(line):
                 continue
-        t0 = time.monotonic()
-        proc = _bash(cmd, tmp, env)
-        ready = _long(line)
-        stays = next((r for p, r in BACKGROUND.items() if line.startswith(p)), None)
-        if stays is not None:
-            seen = _wait_for(proc, stays, 120.0)
-            if proc.poll() is None and re.search(stays, seen):
-                background.append((line, proc, seen))
+            cmd = line.replace("PORT", str(port))
+            if "qemu-an386" in cmd or (cmd.startswith("cinegen flash app.img") and not have_arm):
+                if not have_arm:
+                    if shutil.which("arm-none-eabi-gcc") is not None:
+                        failures.append(f"{line}\n  the ARM images are not built: make arm-images")
+                    skipped.append(line)
+                    continue
+            t0 = time.monotonic()
+            proc = _bash(cmd, tmp, env)
+            ready = _long(line)
+            stays = next((r for p, r in BACKGROUND.items() if line.startswith(p)), None)
+            if stays is not None:
+                seen = _wait_for(proc, stays, 120.0)
+                if proc.poll() is None and re.search(stays, seen):
+                    background.append((line, proc, seen))
+                else:
+                    failures.append(f"{line}\n  did not come up: {seen[-800:]}")
+                    _stop(proc)
+                continue
+            if ready is not None:
+                seen = _wait_for(proc, ready, 120.0)
+                if proc.poll() is None:
+                    time.sleep(10.0 if line.startswith("cinegen ui") else 2.0)  # its loop processes start after the URL
+                    rc, out, err = _stop(proc)
+                    ok = rc in (0, 130) and re.search(ready, seen)
+                else:
+                    rc, (out, err) = proc.returncode, proc.communicate()
+                    ok = False
+                out, err = seen + out, err
             else:
-                failures.append(f"{line}\n  did not come up: {seen[-800:]}")
-                _stop(proc)
-            continue
-        if ready is not None:
-            seen = _wait_for(proc, ready, 120.0)
-            if proc.poll() is None:
-                time.sleep(10.0 if line.startswith("cinegen ui") else 2.0)  # its loop processes start after the URL
-                rc, out, err = _stop(proc)
-                ok = rc in (0, 130) and re.search(ready, seen)
-            else:
-                rc, (out, err) = proc.returncode, proc.communicate()
-                ok = False
-            out, err = seen + out, err
-        else:
-            try:
-                out, err = proc.communicate(timeout=BUDGET_S)
-                rc = proc.returncode
-            except subprocess.TimeoutExpired:
-                rc, out, err = _stop(proc)
-                err += f"\n(still running after {BUDGET_S:.0f} s)"
-            ok = rc == 0
-        if not ok or "Traceback" in out + err:
-            failures.append(f"{line}\n  exit {rc} after {time.monotonic() - t0:.1f} s\n  stdout: "
-                            f"{out[-800:]}\n  stderr: {err[-1500:]}")
+                try:
+                    out, err = proc.communicate(timeout=BUDGET_S)
+                    rc = proc.returncode
+                except subprocess.TimeoutExpired:
+                    rc, out, err = _stop(proc)
+                    err += f"\n(still running after {BUDGET_S:.0f} s)"
+                ok = rc == 0
+            if not ok or "Traceback" in out + err:
+                failures.append(f"{line}\n  exit {rc} after {time.monotonic() - t0:.1f} s\n  stdout: "
+                                f"{out[-800:]}\n  stderr: {err[-1500:]}")
+                machine = pauses.explain_heartbeat_loss(out + err, t0, what=f"`{line}`")
+                if machine is not None:
+                    failures.pop()  # not the command's fault, and the device latched it: the
+                    break  # document's next lines would find it, so they are not run
     for line, proc, seen in background:
         rc, out, err = _stop(proc)
         if rc not in (0, 130) or "Traceback" in out + err:
             failures.append(f"{line}\n  exit {rc} at the end\n  stdout: {(seen + out)[-800:]}\n  stderr: {err[-1500:]}")
+    if machine is not None and not failures:
+        pytest.skip(machine)
+    if machine is not None:
+        failures.append(f"(then {machine})")
     if skipped:
         print(f"skipped without the ARM toolchain: {skipped}")
     stalls = tmp / STALLS

@@ -82,3 +82,56 @@ def test_a_teleop_session_arms_it_from_its_keepalive_so_a_stalled_loop_is_traced
     text = path.read_text()
     assert "Timeout (0:00:00.040000)!" in text and "hold_the_interpreter" in text
     assert "_run_keepalive" in text  # the keepalive, waiting for the lock, is in the dump too
+
+
+PAUSED = """
+import json, sys, time
+from cinegen.stalls import MachinePauses
+with MachinePauses() as p:
+    print("ready", flush=True)
+    time.sleep(float(sys.argv[1]))
+print(json.dumps({"pauses": p.pauses, "trustworthy": p.trustworthy}), flush=True)
+"""
+
+
+def test_a_stopped_process_is_a_machine_pause_of_the_length_it_was_stopped_for():
+    """SIGSTOP stands in for a hypervisor descheduling the vCPU: to the watcher's thread
+    both are the same, a wake-up that comes as late as the stop was long."""
+    import json
+    import os
+    import signal
+    import subprocess
+
+    proc = subprocess.Popen([sys.executable, "-c", PAUSED, "1.5"], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(0.3)
+    t0 = time.monotonic()
+    os.kill(proc.pid, signal.SIGSTOP)
+    time.sleep(0.2)
+    os.kill(proc.pid, signal.SIGCONT)
+    stopped = time.monotonic() - t0
+    out = json.loads(proc.stdout.readline())
+    proc.wait(timeout=30)
+    long_ones = [length for _start, length, _steal in out["pauses"] if length >= 0.15]
+    assert out["trustworthy"] and len(long_ones) == 1, out
+    assert long_ones[0] == pytest.approx(stopped, abs=5e-3)  # its 1 ms sleep and the signals' delivery
+
+
+def test_a_heartbeat_loss_is_the_machines_only_during_a_real_time_pause_of_at_least_45_ms():
+    import numpy as np
+
+    from cinegen.stalls import MACHINE_PAUSE_S, MachinePauses
+
+    p = MachinePauses()
+    p.realtime = True
+    p.pauses = [(10.0, MACHINE_PAUSE_S, 10)]  # exactly the bound: explains it
+    loss = "the device ended in fault: heartbeat_timeout: ..."
+    why = p.explain_heartbeat_loss(loss, 9.0, 11.0, what="`cinegen teleop`")
+    assert why.startswith("this machine stopped running threads for 45 ms while `cinegen teleop` ran")
+    assert "steal +10 ticks" in why
+    assert p.explain_heartbeat_loss(loss, 10.05, 11.0) is None  # the pause ended before the window
+    assert p.explain_heartbeat_loss("exit 1: some other failure", 9.0, 11.0) is None
+    p.pauses = [(10.0, float(np.nextafter(MACHINE_PAUSE_S, 0.0)), 10)]  # one ulp short: the host's own
+    assert p.explain_heartbeat_loss(loss, 9.0, 11.0) is None
+    p.pauses, p.realtime = [(10.0, 0.2, 10)], False  # at normal priority a late wake-up proves nothing
+    assert p.explain_heartbeat_loss(loss, 9.0, 11.0) is None

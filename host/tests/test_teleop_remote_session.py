@@ -109,11 +109,25 @@ def _record(dev_sim, remote, seconds: float, own: np.ndarray, hand=None) -> list
 
 
 @pytest.mark.needs_sim
-@pytest.mark.xfail(strict=False, reason="open in #19: in one of three fresh-clone runs, beside the suite, the "
-                   "device's forces went off during the robot's silence (|command - gravity| = 1.47 N: no "
-                   "command at all), the heartbeat loss of remote sessions under load")
 def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_holds_when_the_operator_stops(
         tmp_path, monkeypatch):
+    """A heartbeat loss here (the device's forces off during the robot's silence: seen in
+    fresh-clone runs as |command - gravity| = 1.47 N, no command at all) is a skip only when
+    the machine itself stopped running threads for nearly the timeout (MachinePauses)."""
+    from cinegen.stalls import MachinePauses
+
+    t0 = time.monotonic()
+    with MachinePauses() as pauses:
+        try:
+            _fade_out_and_back(tmp_path, monkeypatch)
+        except AssertionError as exc:
+            why = pauses.explain_heartbeat_loss(str(exc), t0, what="the fade test")
+            if why is None:
+                raise
+            pytest.skip(why)
+
+
+def _fade_out_and_back(tmp_path, monkeypatch):
     from cinegen.device import Device
     from cinegen.stalls import ENV
     from cinegen.teleop import TeleopSession, TeleopSettings
@@ -157,14 +171,14 @@ def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_hold
         lag = 0.03  # s, host tick -> firmware command on this loaded machine
         over = [(t - t_zero, f) for t, f, _ in silent if t > t_zero + lag and f > 0.05]
         fw = sim.status()  # a failure says whether the device faulted and how long the host was silent
-        why = (f"device state {fw.state}, faults {fw.faults:#x}, last fault {fw.last_fault}, "
-               f"host's longest silence {dev.stats.send_gap_max * 1e3:.1f} ms")
+        why = (f"device state {fw.state}, faults {', '.join(dev.faults.names) or fw.faults}, last fault "
+               f"{fw.last_fault}, host's longest silence {dev.stats.send_gap_max * 1e3:.1f} ms")
         if stalls.exists() and "Timeout" in stalls.read_text():
             why += f"; stall traces:\n{stalls.read_text()[-6000:]}"
         assert not over, f"force after the fade ended: {over[:5]} ({why})"
         env = [(t - t_last, f) for t, f, _ in silent
                if f > settings.max_force * min(1.0, max(0.0, (t_zero + lag - t) / fade)) + 0.1]
-        assert not env, f"force above the fade's envelope: {env[:5]}"
+        assert not env, f"force above the fade's envelope: {env[:5]} ({why})"
         assert max(f for t, f, _ in silent if t <= t_last + silence) > 0.5  # it was felt until the silence
 
         # the robot comes back (it was never told anything: it resumes tracking the hand)
@@ -177,13 +191,13 @@ def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_hold
         # there: 10.15 N seen 1.17 s later, the firmware's limit is on the sum)
         env = [(t - t_back, f) for t, f, _ in back if t - t_back < fade - lag
                and f > settings.max_force * min(1.0, max(0.0, (t - t_back + lag) / fade)) + 0.1]
-        assert not env, f"force rose faster than the fade: {env[:5]}"
+        assert not env, f"force rose faster than the fade: {env[:5]} (faults {', '.join(dev.faults.names)})"
         assert remote.fade.gain == 1.0
 
-        # the operator stops: the robot holds by itself, within 100 ms on its own clock
+        # the operator stops (its link open, nothing sent: not a hand-over): the robot holds by
+        # itself, within 100 ms on its own clock
         session.stop()
         session = None
-        remote.close()
         history = []
         t_end = time.monotonic() + 1.0
         while time.monotonic() < t_end:

@@ -41,3 +41,20 @@ def test_an_orphan_the_step_left_is_killed_and_named_one_that_exits_in_the_grace
     assert len(r["named"]) == 1 and r["named"][0].startswith("sleep 60 (pid ")
     assert r["alive"] == [] and r["left"] == {}  # killed and reaped; the 0.3 s one exited by itself
     assert r["waited"] >= 1.5  # the leftover was given the whole grace period first
+
+
+def test_the_table_counts_the_machines_own_pauses_of_45_ms_or_more():
+    import datetime as dt
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("timing_loop", ROOT / ".ci" / "timing_loop.py")
+    tl = sys.modules["timing_loop"] = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tl)
+    pauses = tl.stalls.MachinePauses()
+    pauses.realtime = True
+    pauses.pauses = [(1.0, 0.101, 10), (5.0, 0.045, 0), (9.0, 0.0449, 0), (12.0, 0.03, 0)]
+    step = tl.StepResult("host+sim", tests=54, seconds=200.0)
+    text = tl.table([[step]], 20, 2, dt.datetime(2026, 12, 25, 11, 0), pauses)
+    assert "for 45 ms or more 2 times during the run (longest 101 ms" in text
+    pauses.realtime = False  # at normal priority its late wake-ups prove nothing: not reported
+    assert "stopped running threads" not in tl.table([[step]], 20, 2, dt.datetime(2026, 12, 25, 11, 0), pauses)
