@@ -82,10 +82,10 @@ class MachinePauses:
     (/proc/stat) across it.
 
     Nothing of ours can keep such a thread off the CPU, so a late wake-up is the machine's:
-    on a virtual machine a vCPU the hypervisor deschedules (measured on the 2-core CI VM: a
-    few ~100 ms pauses an hour, each with +10 ticks of steal). A host stalled that way is
-    silent to the device, and the device's heartbeat timeout is right; a test that sees
-    a heartbeat loss during such a pause can say it was the machine.
+    on a virtual machine, a vCPU the hypervisor deschedules (with steal time to show for
+    it; `make timing-loop`'s table counts them on the machine it ran on). A host stalled
+    that way is silent to the device, and the device's heartbeat timeout is right; a test
+    that sees a heartbeat loss during such a pause can say it was the machine.
 
         with MachinePauses() as pauses:
             ...                                    # the timing-sensitive part
