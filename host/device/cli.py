@@ -1,7 +1,9 @@
-"""`cinegen device find | info`: where devices are, and what one is.
+"""`cinegen device find | info | clear`: where devices are, what one is, and its faults
+acknowledged.
 
     cinegen device find                       # running simulators, USB serial ports, CAN channels
     cinegen device info --device URL          # node, protocol, state, calibration, parameter table
+    cinegen device clear --device URL         # clear the latched faults whose cause is gone
 
 `info` opens the device like every tool (heartbeats; forces off and idle on exit) and
 reads its identity from the application: no reset, no bootloader round trip.
@@ -20,6 +22,10 @@ def add_arguments(parser) -> None:
     i.add_argument("--device", help="device URL (default: the first one `find` lists)")
     i.add_argument("--node", type=int, default=1, help="device node id (default 1)")
     i.add_argument("--json", action="store_true", help="print one JSON object")
+    c = sub.add_parser("clear", help="clear the device's latched faults whose cause is gone (the operator's "
+                                     "acknowledgement; forces stay off until a tool enables them)")
+    c.add_argument("--device", help="device URL (default: the first one `find` lists)")
+    c.add_argument("--node", type=int, default=1, help="device node id (default 1)")
 
 
 def run(args) -> int:
@@ -35,6 +41,8 @@ def run(args) -> int:
     from cinegen.device.identity import identify
     from cinegen.device.open import open_device
 
+    if args.action == "clear":
+        return _clear(open_device(args.device, node_id=args.node))
     dev = open_device(args.device, node_id=args.node)
     try:
         ident = identify(dev)
@@ -46,3 +54,41 @@ def run(args) -> int:
         for k, v in ident.items():
             print(f"{k:22s} {v}")
     return 0
+
+
+def _clear(dev, report_s: float = 0.3, settle_s: float = 0.5) -> int:
+    """Clear, then read the device's own fault report back: what it cleared, and what stays
+    latched because its cause is still there (exit 1). The device reports its faults every
+    100 ms while any is set, and at once after a clear (protocol/cinegen.dbc)."""
+    import time
+
+    from cinegen.device.faults import describe
+    from cinegen.device.state import fault_names
+
+    def latched():
+        return fault_names(dev.faults.latched)
+
+    def report_within(seconds, changed=lambda names: bool(names)):
+        t_end = time.monotonic() + seconds
+        while not changed(latched()) and time.monotonic() < t_end:
+            time.sleep(0.01)
+        return latched()
+
+    try:
+        dev.wait_state(1.0)
+        before = report_within(report_s)
+        if not before:
+            print(f"{dev.url}: no latched fault (device {dev.device_state})")
+            return 0
+        dev.clear_faults()
+        after = report_within(settle_s, lambda names: names != before)
+        cleared = [n for n in before if n not in after]
+        if cleared:
+            print(f"{dev.url}: cleared {', '.join(cleared)} (device {dev.device_state}; forces stay off until "
+                  "a tool enables them)")
+        if after:
+            print(f"{dev.url}: still latched, its cause is still there: {describe(after)}")
+            return 1
+        return 0
+    finally:
+        dev.close()

@@ -550,7 +550,10 @@ class Device(SdkApi):
         if result != 0:
             why = CMD_RESULT[result] if result < len(CMD_RESULT) else str(result)
             hint = ""
-            if mode == "enable_forces" and why == "rejected_state":
+            if mode == "enable_forces" and why == "rejected_state" and self.device_state == "fault":
+                hint = (f"; a latched fault keeps forces off until it is acknowledged: `cinegen device clear "
+                        f"--device {self.url}` once its cause is gone")
+            elif mode == "enable_forces" and why == "rejected_state":
                 hint = "; forces need a calibrated device, a live host and the handle inside the workspace"
             if why == "not_docked":
                 raise DeviceError(f"{self.url}: homing refused: the handle is not in its calibration dock; "

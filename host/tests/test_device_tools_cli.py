@@ -342,3 +342,43 @@ def test_param_reset_needs_yes_then_loads_the_table_defaults(sim):
     assert not differ, differ
     info = json.loads(cinegen(sim, "device", "info", "--device", url, "--json").stdout)
     assert info["calibrated"] is False
+
+
+def test_device_clear_acknowledges_a_heartbeat_loss_and_names_a_fault_whose_cause_remains(sim, monkeypatch):
+    from cinegen.device import Device, DeviceError
+    from cinegen.sim.truth_server import TruthClient
+
+    monkeypatch.setenv("XDG_RUNTIME_DIR", sim["env"]["XDG_RUNTIME_DIR"])
+    tc = TruthClient(sim["truth"])
+    try:
+        with Device.open(sim["url"]) as dev:
+            _homed_in_the_dock(dev, tc)
+            tc.set_hand_target([0.0, 0.0, -0.16])
+            _settled(dev)
+            dev.enable_forces(timeout=5.0)
+            tc.inject("host_silence", on=1)  # everything the host sends is lost: the heartbeat times out
+            dev.wait_device_state("fault", timeout=2.0)
+            tc.inject("host_silence", on=0)
+            with pytest.raises(DeviceError, match=r"cinegen device clear --device " + sim["url"]):
+                dev.enable_forces(timeout=0.5)  # refused, and the refusal says how to acknowledge it
+        r = cinegen(sim, "device", "clear", "--device", sim["url"])
+        assert r.returncode == 0 and f"{sim['url']}: cleared heartbeat_timeout" in r.stdout, (r.stdout, r.stderr)
+        with Device.open(sim["url"]) as dev:  # the device's own report, read afresh
+            dev.wait_state(1.0)
+            assert dev.device_state != "fault" and not dev.faults.latched, (dev.device_state, dev.faults)
+        r = cinegen(sim, "device", "clear", "--device", sim["url"])
+        assert r.returncode == 0 and "no latched fault" in r.stdout
+        # a fault whose cause is still there stays latched, and says what to do
+        tc.inject("motor_open", motor=1)
+        with Device.open(sim["url"]) as dev:
+            dev.wait_state(1.0)
+            if dev.device_state != "fault":  # an open phase is seen once current is asked of it
+                _homed_in_the_dock(dev, tc)
+                dev.enable_forces(timeout=5.0)
+                dev.wait_device_state("fault", timeout=2.0)
+        r = cinegen(sim, "device", "clear", "--device", sim["url"])
+        assert r.returncode == 1 and "still latched, its cause is still there: " in r.stdout, (r.stdout, r.stderr)
+    finally:
+        tc.request(op="clear")  # the injected faults off
+        r = cinegen(sim, "device", "clear", "--device", sim["url"])
+        tc.close()
