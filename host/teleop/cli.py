@@ -52,6 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     net.add_argument("--robot-silence", type=float, default=None,
                      help="fade the robot's forces out after this long without its state (s, default 0.25)")
     net.add_argument("--robot-wait", type=float, default=10.0, help="wait this long for the endpoint at start (s, default 10)")
+    from cinegen.teleop.net.zconfig import add_tls_arguments
+
+    add_tls_arguments(net, listening=False)
 
 
 def _replay(args) -> int:
@@ -206,7 +209,7 @@ def connect_remote(args, rid: str, robot):
     from cinegen.teleop.net.fade import DEFAULT_SILENCE, FeedbackFade
     from cinegen.teleop.net.remote import RemoteRobot
     from cinegen.teleop.net.wire import OPERATOR, Keys
-    from cinegen.teleop.net.zconfig import check_endpoint, open_session
+    from cinegen.teleop.net.zconfig import Tls, check_endpoint, open_session
 
     endpoint = check_endpoint(args.robot_endpoint)
     name = Keys(args.robot_name or rid).robot
@@ -214,7 +217,8 @@ def connect_remote(args, rid: str, robot):
     for label, v in (("--robot-silence", silence), ("--robot-wait", args.robot_wait)):
         if not v > 0:
             raise CinegenError(f"{label} must be > 0 s, got {v:g}")
-    session = open_session(endpoint, args.user, args.password_file)
+    tls = Tls.from_args(args, [endpoint], listening=False)
+    session = open_session(endpoint, args.user, args.password_file, tls=tls)
     zid = str(session.info.zid())
     operator = f"{args.user}@{zid}" if args.user and re.fullmatch(OPERATOR, f"{args.user}@{zid}") else zid
     remote = RemoteRobot(session, name, nq=robot.model.nq, own_session=True, fade=FeedbackFade(silence=silence),

@@ -32,6 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--password-file", default=None, help="with --follow: the user's password (first line)")
     parser.add_argument("--robot-wait", type=float, default=10.0,
                         help="with --follow: how long to wait for the robot's first state (s, default 10)")
+    from cinegen.teleop.net.zconfig import add_tls_arguments
+
+    add_tls_arguments(parser, listening=False)
 
 
 def _stop_on_sigterm(_signum, _frame) -> None:
@@ -56,10 +59,14 @@ def run(args: argparse.Namespace) -> int:
                         realtime=realtime, realtime_cpu=cpu)
     if args.follow is None and (args.robot_name or args.user or args.password_file):
         raise CinegenError("--robot-name, --user and --password-file go with --follow ENDPOINT")
+    tls = None
+    if args.follow is None and (args.tls_ca or args.tls_cert or args.tls_key):
+        raise CinegenError("--tls-ca, --tls-cert and --tls-key go with --follow ENDPOINT")
     if args.follow is not None:  # checked before anything is served
-        from cinegen.teleop.net.zconfig import check_endpoint
+        from cinegen.teleop.net.zconfig import Tls, check_endpoint
 
         check_endpoint(args.follow)
+        tls = Tls.from_args(args, [args.follow], listening=False)
         if not args.robot_wait > 0:
             raise CinegenError(f"--robot-wait must be > 0 s, got {args.robot_wait:g}")
         if (args.user is None) != (args.password_file is None):
@@ -71,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     follow = None
     try:
         if args.follow is not None:
-            follow = _follow(app, args)
+            follow = _follow(app, args, tls)
         # The 1 kHz loop runs in its own process (docs/ui.md); the scene thread still shares
         # this one with viser: a shorter switch interval (CPython default 5 ms) keeps it smooth.
         sys.setswitchinterval(5e-4)
@@ -91,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
         app.stop()
 
 
-def _follow(app, args):
+def _follow(app, args, tls=None):
     """The viewer's bridge to the robot at --follow, once its first state is here."""
     from cinegen.teleop.net.remote import RemoteRobot
     from cinegen.teleop.net.wire import Keys
@@ -101,7 +108,7 @@ def _follow(app, args):
     endpoint = check_endpoint(args.follow)
     robot = app.teleop_view.robot
     name = Keys(args.robot_name or app.primary).robot
-    session = open_session(endpoint, args.user, args.password_file)
+    session = open_session(endpoint, args.user, args.password_file, tls=tls)
     remote = RemoteRobot(session, name, nq=robot.model.nq, own_session=True,
                          operator=f"viewer-{session.info.zid()}")  # never sends: the id is for the log only
     if not remote.wait_for_state(args.robot_wait, commands=False):

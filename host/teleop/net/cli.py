@@ -19,8 +19,8 @@ import threading
 import time
 
 from cinegen.errors import CinegenError
-from cinegen.teleop.net.zconfig import (DEFAULT_CONTROL_LEASE, DEFAULT_ENDPOINT, Access, NetConfigError,
-                                        check_endpoint, is_loopback, zenoh_reason)
+from cinegen.teleop.net.zconfig import (DEFAULT_CONTROL_LEASE, DEFAULT_ENDPOINT, Access, NetConfigError, Tls,
+                                        add_tls_arguments, check_endpoint, is_loopback, zenoh_reason)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,6 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="an operator silent this long may be replaced: another operator's command then "
                              f"takes control of the robot (s, default {DEFAULT_CONTROL_LEASE:g})")
     parser.add_argument("--duration", type=float, help="stop after this many seconds")
+    add_tls_arguments(parser, listening=True)
     from cinegen.pacing import add_realtime_arguments
 
     add_realtime_arguments(parser, "the robot's 1 kHz loop")
@@ -78,9 +79,11 @@ def require_access(listen: str, connect=(), access: Access | None = None) -> Non
                              "give --access FILE (users, operators, viewers)")
 
 
-def open_endpoint_session(listen: str, connect=(), access: Access | None = None, base_key: str = ""):
+def open_endpoint_session(listen: str, connect=(), access: Access | None = None, base_key: str = "",
+                          tls: Tls | None = None):
     """The robot endpoint's Zenoh session: loopback needs nothing, anything else an
-    access file (authentication + access control on the command keys)."""
+    access file (authentication + access control on the command keys); a tls/ endpoint
+    its certificate files (`tls`)."""
     import zenoh
 
     from cinegen.teleop.net.zconfig import session_config
@@ -88,7 +91,7 @@ def open_endpoint_session(listen: str, connect=(), access: Access | None = None,
     require_access(listen, connect, access)
     if access is None:
         try:
-            return zenoh.open(session_config(listen=[listen], connect=list(connect)))
+            return zenoh.open(session_config(listen=[listen], connect=list(connect), tls=tls))
         except zenoh.ZError as exc:
             raise NetConfigError(f"cannot listen on {listen}: {zenoh_reason(exc)}") from None
     fd, dict_path = tempfile.mkstemp(prefix="cinegen-users-", suffix=".txt")
@@ -96,7 +99,7 @@ def open_endpoint_session(listen: str, connect=(), access: Access | None = None,
         with os.fdopen(fd, "w") as fh:
             fh.write(access.dictionary())
         conf = session_config(listen=[listen], connect=list(connect), dictionary_file=dict_path,
-                              acl=access.acl(base_key))
+                              acl=access.acl(base_key), tls=tls)
         try:
             return zenoh.open(conf)
         except zenoh.ZError as exc:
@@ -116,6 +119,7 @@ def run(args) -> int:
     for c in args.connect:
         check_endpoint(c)
     access = load_access(args.access) if args.access else None
+    tls = Tls.from_args(args, [args.zenoh, *args.connect], listening=True)
     require_access(args.zenoh, args.connect, access)
     world = raff.load(args.robot_file)
     if not world.robots:
@@ -134,7 +138,7 @@ def run(args) -> int:
 
     priority, cpu = realtime_options(args)
     sim = SimulatedRobot(robot, world.obstacles, link=args.link)
-    session = open_endpoint_session(args.zenoh, args.connect, access, keys.base)
+    session = open_endpoint_session(args.zenoh, args.connect, access, keys.base, tls=tls)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())

@@ -87,8 +87,71 @@ class Access:
         return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects, "policies": policies}
 
 
+@dataclass(frozen=True)
+class Tls:
+    """The certificate files of a `tls/` endpoint (PEM). The robot endpoint listens with
+    `cert` + `key`, and with `ca` asks every peer for a certificate that CA signed (mutual
+    TLS); an operator or viewer connects with `ca` (the CA that signed the robot's
+    certificate), and with `cert` + `key` when the robot asks for one."""
+
+    ca: str | None = None
+    cert: str | None = None
+    key: str | None = None
+
+    @classmethod
+    def from_args(cls, args, endpoints, listening: bool) -> "Tls | None":
+        """From --tls-ca/--tls-cert/--tls-key, checked against the endpoints (one line each)."""
+        tls = cls(getattr(args, "tls_ca", None), getattr(args, "tls_cert", None), getattr(args, "tls_key", None))
+        uses_tls = any(check_endpoint(e).startswith("tls/") for e in endpoints)
+        given = [f for f in (tls.ca, tls.cert, tls.key) if f]
+        if not uses_tls:
+            if given:
+                raise NetConfigError("--tls-ca, --tls-cert and --tls-key go with a tls/ endpoint")
+            return None
+        if (tls.cert is None) != (tls.key is None):
+            raise NetConfigError("--tls-cert and --tls-key go together")
+        if listening and tls.cert is None:
+            raise NetConfigError("a tls/ endpoint listens with a certificate: give --tls-cert FILE and --tls-key FILE")
+        if not listening and tls.ca is None:
+            raise NetConfigError("a tls/ endpoint is checked against its CA: give --tls-ca FILE (the CA that signed "
+                                 "the robot's certificate)")
+        for f in given:
+            try:
+                with open(f, "rb"):
+                    pass
+            except OSError as exc:
+                raise NetConfigError(f"{f}: cannot read the certificate file: {exc.strerror}") from None
+        return tls
+
+    def config(self, listening: bool) -> dict:
+        """Zenoh 1.x's transport/link/tls settings."""
+        out = {}
+        if self.ca:
+            out["root_ca_certificate"] = self.ca
+        if listening:
+            out.update(listen_certificate=self.cert, listen_private_key=self.key, enable_mtls=self.ca is not None)
+        elif self.cert:  # Zenoh sends a connecting side's certificate only with mTLS on its side too
+            out.update(connect_certificate=self.cert, connect_private_key=self.key, enable_mtls=True)
+        return out
+
+
+def add_tls_arguments(parser, listening: bool) -> None:
+    """--tls-ca/--tls-cert/--tls-key for a command with a tls/ endpoint."""
+    if listening:
+        parser.add_argument("--tls-cert", help="with a tls/ endpoint: this robot's certificate (PEM)")
+        parser.add_argument("--tls-key", help="with a tls/ endpoint: its private key (PEM)")
+        parser.add_argument("--tls-ca", help="with a tls/ endpoint: accept only peers with a certificate this CA "
+                                             "signed (mutual TLS)")
+    else:
+        parser.add_argument("--tls-ca", help="with a tls/ endpoint: the CA that signed the robot's certificate (PEM)")
+        parser.add_argument("--tls-cert", help="with a tls/ endpoint whose robot asks for one: this side's "
+                                               "certificate (PEM)")
+        parser.add_argument("--tls-key", help="with --tls-cert: its private key (PEM)")
+
+
 def session_config(*, listen=(), connect=(), user: str | None = None, password: str | None = None,
-                   dictionary_file: str | None = None, acl: dict | None = None, mode: str = "peer"):
+                   dictionary_file: str | None = None, acl: dict | None = None, mode: str = "peer",
+                   tls: Tls | None = None):
     """A zenoh.Config with explicit endpoints and no multicast scouting."""
     import zenoh
 
@@ -110,10 +173,13 @@ def session_config(*, listen=(), connect=(), user: str | None = None, password: 
         conf.insert_json5("transport/auth/usrpwd", json.dumps(auth))
     if acl is not None:
         conf.insert_json5("access_control", json.dumps(acl))
+    if tls is not None:
+        for key, value in tls.config(listening=bool(listen)).items():
+            conf.insert_json5(f"transport/link/tls/{key}", json.dumps(value))
     return conf
 
 
-def open_session(endpoint: str, user: str | None = None, password_file: str | None = None):
+def open_session(endpoint: str, user: str | None = None, password_file: str | None = None, tls: Tls | None = None):
     """A Zenoh session connected to a robot endpoint, for an operator (`cinegen teleop
     --robot-endpoint`) or a viewer (`cinegen ui --follow`): `password_file`'s first line is
     the password (never on a command line). Bad settings are one line each."""
@@ -130,6 +196,6 @@ def open_session(endpoint: str, user: str | None = None, password_file: str | No
     if (user is None) != (password is None):
         raise NetConfigError("--user and --password-file go together")
     try:
-        return zenoh.open(session_config(connect=[endpoint], user=user, password=password))
+        return zenoh.open(session_config(connect=[endpoint], user=user, password=password, tls=tls))
     except zenoh.ZError as exc:
         raise NetConfigError(f"cannot open a Zenoh session to {endpoint}: {zenoh_reason(exc)}") from None
