@@ -57,20 +57,7 @@ def run(args: argparse.Namespace) -> int:
     options = UiOptions(host=args.host, port=args.port, port_required=port_required, scene_rate=args.scene_rate, watch=not args.no_watch,
                         show_frames=args.frames, task_dir=args.task_dir, robot_id=args.robot_id,
                         realtime=realtime, realtime_cpu=cpu)
-    if args.follow is None and (args.robot_name or args.user or args.password_file):
-        raise CinegenError("--robot-name, --user and --password-file go with --follow ENDPOINT")
-    tls = None
-    if args.follow is None and (args.tls_ca or args.tls_cert or args.tls_key):
-        raise CinegenError("--tls-ca, --tls-cert and --tls-key go with --follow ENDPOINT")
-    if args.follow is not None:  # checked before anything is served
-        from cinegen.teleop.net.zconfig import Tls, check_endpoint
-
-        check_endpoint(args.follow)
-        tls = Tls.from_args(args, [args.follow], listening=False)
-        if not args.robot_wait > 0:
-            raise CinegenError(f"--robot-wait must be > 0 s, got {args.robot_wait:g}")
-        if (args.user is None) != (args.password_file is None):
-            raise CinegenError("--user and --password-file go together")
+    tls = _follow_settings(args)  # checked before anything is served
     try:
         app = UiApp(args.robot, options)
     except OSError as exc:
@@ -96,6 +83,22 @@ def run(args: argparse.Namespace) -> int:
             follow.stop()
             follow.remote.close()
         app.stop()
+
+
+def _follow_settings(args):
+    """The --follow options checked (one line each when wrong); the endpoint's Tls or None."""
+    if args.follow is None:
+        if args.robot_name or args.user or args.password_file or args.tls_ca or args.tls_cert or args.tls_key:
+            raise CinegenError("--robot-name, --user, --password-file and --tls-* go with --follow ENDPOINT")
+        return None
+    from cinegen.teleop.net.zconfig import Tls, check_endpoint
+
+    check_endpoint(args.follow)
+    if not args.robot_wait > 0:
+        raise CinegenError(f"--robot-wait must be > 0 s, got {args.robot_wait:g}")
+    if (args.user is None) != (args.password_file is None):
+        raise CinegenError("--user and --password-file go together")
+    return Tls.from_args(args, [args.follow], listening=False)
 
 
 def _follow(app, args, tls=None):

@@ -71,8 +71,6 @@ class RobotDriver(RobotEndpoint):
         self.hold("endpoint closed")
 
 
-
-
 @dataclass
 class GateCounters:
     received: int = 0
