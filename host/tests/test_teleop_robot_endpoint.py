@@ -71,6 +71,15 @@ def test_one_operator_controls_another_is_refused_until_the_lease_runs_out_exact
     assert not gate.admit(op_cmd("alice", 501, 10.6), now=10.6)  # now she is the one refused
 
 
+def test_the_status_shows_a_silent_controller_until_its_lease_ends_exactly():
+    gate = CommandGate(lease=0.5)
+    assert gate.holder(0.0) is None  # free before any command
+    assert gate.admit(op_cmd("alice", 1, 3.0), now=3.0)
+    assert gate.holder(3.5) == "alice"  # exactly the lease: still hers
+    assert gate.holder(np.nextafter(3.5, 4.0)) is None  # one ulp past: anyone may take it (what others see)
+    assert gate.controller == "alice" and gate.admit(op_cmd("alice", 2, 9.0), now=9.0)  # and she may resume
+
+
 def test_a_release_hands_control_over_at_once_and_the_next_operator_has_his_own_clock():
     gate = CommandGate(stale_after=0.1)
     for k in range(1, 101):

@@ -96,11 +96,18 @@ class CommandGate:
     best_delay: float | None = None  # smallest rx - t seen (includes the clock offset)
     last_rx: float | None = None  # `now` of the controller's last applied command
 
+    def holder(self, now: float) -> str | None:
+        """Who controls the robot at `now` as another operator sees it: None once the
+        controller has been silent past its lease (anyone may take the robot then)."""
+        if self.controller is not None and self.last_rx is not None and now - self.last_rx <= self.lease:
+            return self.controller
+        return None
+
     def admit(self, cmd: RobotCommand, now: float) -> bool:
         c = self.counters
         c.received += 1
         if self.controller is not None and cmd.operator != self.controller:
-            if self.last_rx is not None and now - self.last_rx <= self.lease:
+            if self.holder(now) is not None:
                 c.not_controller += 1
                 return False
             self.controller = None  # silent past its lease: the robot is free
@@ -237,7 +244,7 @@ class RobotServer:
             values = {"received": c.received, "applied": c.applied, "out_of_order": c.out_of_order,
                       "stale": c.stale, "malformed": c.malformed, "holds": c.holds,
                       # "" while nobody controls; a sender naming no operator is "(anonymous)"
-                      "controller": "" if self.gate.controller is None else (self.gate.controller or "(anonymous)"),
+                      "controller": "" if (who := self.gate.holder(self._wall(now))) is None else (who or "(anonymous)"),
                       "not_controller": c.not_controller,
                       "claims": c.claims,
                       "hold_at": "" if self.hold_at is None else repr(self.hold_at),
