@@ -118,7 +118,12 @@ def test_the_qemu_image_homes_in_its_dock_and_refuses_it_once_lifted_out(qemu):
         if dev.device_state == "idle":
             dev.calibrate(timeout=10.0)  # powered on in its dock: accepted
         assert dev.device_state == "ready"
-        time.sleep(1.0)  # the plant has left its dock (it does once homed)
+        # the plant has left its dock (it does once homed): 1 s of the device's own clock, which
+        # a loaded machine runs slower than the wall's (QEMU is starved with the rest)
+        t0, wall_end = dev.state.device_time, time.monotonic() + 60.0
+        while dev.state.device_time - t0 < 1.0 and time.monotonic() < wall_end:
+            dev.wait_state(0.1, after=dev.state)
+        assert dev.state.device_time - t0 >= 1.0, "the device's clock did not advance"
         with pytest.raises(DeviceError, match="not in its calibration dock; put it in the dock"):
             dev.calibrate(timeout=5.0)
         assert dev.device_state == "ready"
