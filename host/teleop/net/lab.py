@@ -457,15 +457,56 @@ def operator_probe(argv=None) -> int:
             after = [p for t, p in history if t >= float(values["hold_at"])]
             if after:
                 moved = float(np.linalg.norm(after[-1] - after[0]))
+        late = np.asarray(loop.meter.late) if loop.meter.late else np.zeros(1)
         out.update({"commands": k[0], "rtt": rtt, "status": st.status.value, "reason": st.reason,
-                    "moved_after_hold": moved, "robot": values, "loop": loop.scheduling})
+                    "moved_after_hold": moved, "robot": values, "loop": loop.scheduling,
+                    # the operator's 1 kHz loop: a tick is on time when it starts within one period
+                    # of its deadline (ticks skipped to catch up count as late)
+                    "ticks": int(late.size), "on_time": int(np.count_nonzero(late <= 1e-3)),
+                    "skipped": int(loop.dropped), "late_p99_s": float(np.percentile(late, 99))})
     rr.close()
     session.close()
     print(json.dumps(out), flush=True)
     return 0
 
 
+def viewers_main(argv=None) -> int:
+    """python -m cinegen.teleop.net.lab viewers CONNECT ROBOT N
+
+    N viewers of the robot, each a Zenoh session of its own (as N machines would have),
+    each subscribed to the robot's state keys and taking what came at a UI's 60 Hz
+    (counted, not decoded: the load a viewer puts on the robot and the network is the
+    same). Prints {"ready": N} once every viewer has states, runs until its stdin closes,
+    then prints {"received": [...], "seconds": S}."""
+    import zenoh
+
+    from cinegen.teleop.net.wire import Keys
+    from cinegen.teleop.net.zconfig import session_config
+
+    args = list(sys.argv[2:] if argv is None else argv)
+    connect, robot, n = args[0], args[1], int(args[2])
+    sessions = [zenoh.open(session_config(connect=[connect])) for _ in range(n)]
+    subs = [s.declare_subscriber(Keys(robot).state_all, zenoh.handlers.RingChannel(256)) for s in sessions]
+    got = [0] * n
+    stop = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), stop.set()), daemon=True).start()
+    ready, t0 = False, None
+    while not stop.wait(1 / 60):
+        for i, sub in enumerate(subs):
+            while sub.try_recv() is not None:
+                got[i] += 1
+        if not ready and all(got):
+            ready, t0 = True, time.monotonic()
+            got = [0] * n  # counted from here: every viewer attached
+            print(json.dumps({"ready": n}), flush=True)
+    seconds = time.monotonic() - t0 if t0 is not None else 0.0
+    for s in sessions:
+        s.close()
+    print(json.dumps({"received": got, "seconds": seconds}), flush=True)
+    return 0
+
+
 if __name__ == "__main__":
-    sys.exit({"relay": relay_main, "probe": operator_probe, "udpecho": udp_echo_main,
+    sys.exit({"relay": relay_main, "probe": operator_probe, "viewers": viewers_main, "udpecho": udp_echo_main,
               "udpping": udp_ping_main,
               "zecho": zenoh_echo_main, "zping": zenoh_ping_main}[sys.argv[1]]())

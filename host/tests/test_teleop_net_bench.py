@@ -1,0 +1,24 @@
+"""bench-teleop-net's viewer table: the goal (>= 99.5 % of the operator's ticks on time) at
+its exact value both sides, skipped ticks never on time, and the block its markers hold."""
+
+from __future__ import annotations
+
+from cinegen.teleop.net.bench import ON_TIME_GOAL, VIEWERS_BEGIN, VIEWERS_END, render_viewers
+
+
+def _row(viewers, ticks, on_time, skipped=0):
+    return {"viewers": viewers, "ticks": ticks, "on_time": on_time, "skipped": skipped, "late_p99": 4e-4,
+            "viewer_rate": 250.0 if viewers else None, "loop": "SCHED_FIFO 10"}
+
+
+def test_the_viewer_goal_is_met_at_exactly_99_5_percent_and_not_one_tick_below():
+    assert ON_TIME_GOAL == 0.995
+    text = render_viewers([_row(0, 4000, 4000), _row(1, 4000, 3980), _row(4, 4000, 3979), _row(16, 4000, 4000, 3)],
+                          "2 CPUs")
+    lines = [ln for ln in text.splitlines() if ln.startswith("| ") and ln[2].isdigit()]
+    assert lines[0].endswith("| baseline |")
+    assert "| 1 | 4000 | 99.50 % |" in lines[1] and lines[1].endswith("| yes |")  # 3980 / 4000 = 0.995
+    assert "| 4 | 4000 | 99.48 % |" in lines[2] and lines[2].endswith("| no |")
+    assert "(+3 skipped)" in lines[3] and lines[3].endswith("| no |")  # all on time, but ticks were dropped
+    assert "| 250 |" in lines[1] and text.startswith("\n") and text.endswith("\n")
+    assert VIEWERS_BEGIN not in text and VIEWERS_END not in text
