@@ -114,7 +114,9 @@ def test_a_stopped_process_is_a_machine_pause_of_the_length_it_was_stopped_for()
     proc.wait(timeout=30)
     long_ones = [length for _start, length, _steal in out["pauses"] if length >= 0.15]
     assert out["trustworthy"] and len(long_ones) == 1, out
-    assert long_ones[0] == pytest.approx(stopped, abs=5e-3)  # its 1 ms sleep and the signals' delivery
+    # at least the 0.2 s between the signals; at most what the parent measured around them
+    # (a wider window: it may itself be preempted there) plus the watcher's 1 ms sleep
+    assert 0.2 <= long_ones[0] <= stopped + 5e-3, (long_ones[0], stopped)
 
 
 def test_a_heartbeat_loss_is_the_machines_only_during_a_real_time_pause_of_at_least_45_ms():
