@@ -10,6 +10,7 @@ Ctrl-C (or SIGTERM) stops the loop: forces off, the device idled and its port cl
 from __future__ import annotations
 
 import argparse
+import re
 import signal
 import threading
 import time
@@ -51,6 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     net.add_argument("--robot-silence", type=float, default=None,
                      help="fade the robot's forces out after this long without its state (s, default 0.25)")
     net.add_argument("--robot-wait", type=float, default=10.0, help="wait this long for the endpoint at start (s, default 10)")
+    from cinegen.teleop.net.zconfig import add_tls_arguments
+
+    add_tls_arguments(net, listening=False)
 
 
 def _replay(args) -> int:
@@ -202,12 +206,10 @@ def run(args) -> int:
 def connect_remote(args, rid: str, robot):
     """The RemoteRobot of --robot-endpoint, once its first state is here; bad settings
     and an endpoint that does not answer are one line each."""
-    import zenoh
-
     from cinegen.teleop.net.fade import DEFAULT_SILENCE, FeedbackFade
     from cinegen.teleop.net.remote import RemoteRobot
-    from cinegen.teleop.net.wire import Keys
-    from cinegen.teleop.net.zconfig import check_endpoint, session_config, zenoh_reason
+    from cinegen.teleop.net.wire import OPERATOR, Keys
+    from cinegen.teleop.net.zconfig import Tls, check_endpoint, open_session
 
     endpoint = check_endpoint(args.robot_endpoint)
     name = Keys(args.robot_name or rid).robot
@@ -215,21 +217,12 @@ def connect_remote(args, rid: str, robot):
     for label, v in (("--robot-silence", silence), ("--robot-wait", args.robot_wait)):
         if not v > 0:
             raise CinegenError(f"{label} must be > 0 s, got {v:g}")
-    password = None
-    if args.password_file:
-        try:
-            with open(args.password_file) as fh:
-                password = fh.readline().rstrip("\n")
-        except OSError as exc:
-            raise CinegenError(f"{args.password_file}: cannot read the password file: {exc.strerror}") from None
-    if (args.user is None) != (password is None):
-        raise CinegenError("--user and --password-file go together")
-    try:
-        session = zenoh.open(session_config(connect=[endpoint], user=args.user, password=password))
-    except zenoh.ZError as exc:
-        raise CinegenError(f"cannot open a Zenoh session to {endpoint}: {zenoh_reason(exc)}") from None
+    tls = Tls.from_args(args, [endpoint], listening=False)
+    session = open_session(endpoint, args.user, args.password_file, tls=tls)
+    zid = str(session.info.zid())
+    operator = f"{args.user}@{zid}" if args.user and re.fullmatch(OPERATOR, f"{args.user}@{zid}") else zid
     remote = RemoteRobot(session, name, nq=robot.model.nq, own_session=True, fade=FeedbackFade(silence=silence),
-                         follows_rotation=robot.model.nv >= 6, wall_stamps=True)
+                         follows_rotation=robot.model.nv >= 6, wall_stamps=True, operator=operator)
     if not remote.wait_for_state(args.robot_wait):
         watching = remote.states > 0  # its state came, its command subscription did not: access control
         remote.close()
@@ -240,6 +233,12 @@ def connect_remote(args, rid: str, robot):
         raise CinegenError(f"no robot {name!r} answered at {endpoint} within {args.robot_wait:g} s: start "
                            f"`cinegen robot FILE --zenoh {endpoint}` there (or check --robot-name, and --user with "
                            "--password-file: a wrong password is answered by nothing)")
+    other = remote.controlled_by_other
+    if other is not None:
+        remote.close()
+        raise CinegenError(f"robot {name!r} at {endpoint} is controlled by operator {other!r}: one operator at a "
+                           "time; it hands control back when its `cinegen teleop` stops (or once it has been "
+                           "silent for the robot's --control-lease)")
     nq = remote.state().q.size
     if nq != robot.model.nq:
         remote.close()
@@ -252,7 +251,9 @@ def remote_status(remote) -> str:
     """The remote robot's part of the status line: what it says it does, and the fade."""
     st = remote.state()
     why = f" ({st.reason})" if st.reason else ""
-    return f"  robot {st.status.value}{why} feedback {remote.fade.gain:.2f}"
+    other = remote.controlled_by_other
+    taken = f"  CONTROLLED BY {other}: this operator's commands are refused" if other is not None else ""
+    return f"  robot {st.status.value}{why} feedback {remote.fade.gain:.2f}{taken}"
 
 
 class DeviceClock:
@@ -288,7 +289,8 @@ class DeviceClock:
 def status_line(snap, stats) -> str:
     """One line a second: the device's state and faults, the force commanded and the one
     the device applied (its echo), link health (the longest arrival gap; the longest this
-    host sent nothing, against the firmware's 50 ms heartbeat timeout), and the robot side."""
+    host sent nothing, against the firmware's 50 ms heartbeat timeout; contact-model
+    refreshes held back by a link that is behind), and the robot side."""
     def f3(v):
         return "  ?    ?    ?  " if v is None else " ".join(f"{x:+5.2f}" for x in v)
 
@@ -297,4 +299,12 @@ def status_line(snap, stats) -> str:
     return (f"{state:<16} faults {faults}  F cmd {f3(snap.device_force)} N  applied {f3(snap.applied_force)} N  "
             f"link {stats.rate:5.0f} Hz gap {stats.arrival_gap_max * 1e3:5.1f} ms lost {stats.lost} "
             f"host silent {stats.send_gap_max * 1e3:5.1f} ms  "
-            f"sigma {snap.sigma_min:6.3f}  contacts {len(snap.contacts)}  E {snap.energy * 1e3:+.2f} mJ")
+            f"sigma {snap.sigma_min:6.3f}  contacts {len(snap.contacts)}  E {snap.energy * 1e3:+.2f} mJ"
+            + link_behind(getattr(stats, "refresh_deferred", 0)))
+
+
+def link_behind(deferred: int) -> str:
+    """What the operator should know when the device's contact model was refreshed late:
+    the link carries fewer frames than the host sends (a slow UART, QEMU's), so the wall
+    the device renders lags the robot's (each refresh still comes within half its validity)."""
+    return f"  LINK BEHIND: {deferred} contact refreshes deferred" if deferred else ""

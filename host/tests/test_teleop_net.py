@@ -170,6 +170,104 @@ def test_stale_and_out_of_order_commands_are_dropped_and_counted(loopback_robot)
         rr.close()
 
 
+class _KeepsDriving:
+    """An operator commanding its start pose every 2 ms on a thread of its own (so it stays
+    inside its control lease whatever else the test waits for)."""
+
+    def __init__(self, rr, pose):
+        import threading
+
+        self.rr, self.pose, self.seq = rr, pose, 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self):
+        while not self._stop.is_set():
+            self.seq += 1
+            self.rr.command(RobotCommand(seq=self.seq, t=time.time(), pose=self.pose))
+            time.sleep(2e-3)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *_exc):
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+
+def test_one_operator_at_a_time_and_the_next_one_takes_over_when_the_first_hands_back(loopback_robot):
+    alice, bob = operator(loopback_robot), operator(loopback_robot)
+    try:
+        for rr in (alice, bob):
+            assert wait(lambda rr=rr: rr.states > 0 and rr.status is not None and rr.commands_routed())
+        start = alice.state().tool.copy()
+        with _KeepsDriving(alice, start) as driving:
+            assert wait(lambda: bob.status.values["controller"] == alice.operator)
+            refused0 = int(bob.status.values["not_controller"])
+            drive(bob, start, 100_000, 50)  # seqs alice never sends: the ack shows whose were applied
+            assert wait(lambda: int(bob.status.values["not_controller"]) >= refused0 + 45)  # a few may drop on the way
+            assert bob.state().command_seq < 100_000 and bob.controlled_by_other == alice.operator
+            assert alice.controlled_by_other is None
+        alice.close()  # her last command again, marked release: the robot is free at once
+        assert wait(lambda: bob.status.values["controller"] == "" and "handed control back" in bob.state().reason)
+        # bob's own stream from seq 1, far below alice's last: his first claims the robot
+        assert driving.seq > 100
+        drive(bob, start, 1, 200)
+        assert wait(lambda: bob.status.values["controller"] == bob.operator and 150 <= bob.state().command_seq <= 200)
+    finally:
+        alice.close()
+        bob.close()
+
+
+def test_cinegen_teleop_refuses_in_one_line_to_start_on_a_robot_another_operator_controls(loopback_robot, capsys):
+    from cinegen.cli import main
+
+    alice = operator(loopback_robot)
+    try:
+        assert wait(lambda: alice.states > 0 and alice.commands_routed())
+        with _KeepsDriving(alice, alice.state().tool.copy()):
+            assert wait(lambda: alice.status.values["controller"] == alice.operator)
+            # refused before any device is opened (sim: would be the first thing after it)
+            assert main(["teleop", ROBOT_FILE, "--device", "sim:", "--robot-endpoint", loopback_robot]) == 1
+        err = capsys.readouterr().err
+        assert f"is controlled by operator {alice.operator!r}: one operator at a time" in err, err
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    finally:
+        alice.close()
+
+
+def test_a_ui_viewer_follows_the_robot_an_operator_drives_and_commands_nothing(loopback_robot):
+    from cinegen.teleop.net.remote import RemoteRobot
+    from cinegen.teleop.net.zconfig import open_session
+    from cinegen.ui.app import UiApp, UiOptions
+    from cinegen.ui.follow import FollowBridge
+
+    alice = operator(loopback_robot)
+    app = UiApp(ROBOT_FILE, UiOptions(port=free_port(), watch=False, loop_process=False, realtime=None))
+    viewer = RemoteRobot(open_session(loopback_robot), "puma", nq=6, own_session=True, operator="viewer-test")
+    bridge = FollowBridge(app, viewer, loopback_robot)
+    try:
+        assert wait(lambda: alice.states > 0 and alice.commands_routed() and viewer.states > 0)
+        refused0 = int(alice.status.values["not_controller"])
+        start = alice.state().tool.copy()
+        goal = drive(alice, start, 1, 400, dz=0.02)
+        assert wait(lambda: np.linalg.norm(alice.state().tool[:3] - goal[:3]) < 1e-3)
+        time.sleep(0.1)  # the robot holds (operator silent): its q stays
+        assert bridge.pump()
+        shown, truth = app._teleop.q, alice.state().q
+        np.testing.assert_allclose(shown, truth, atol=1e-6)  # what the viewer draws is the robot's own q
+        # holding, and who controls it: alice, or nobody once her lease has run out (unit-tested)
+        assert bridge.kind == "holding" and "following puma at" in bridge.banner.content
+        # a command of the viewer's would have been refused (alice controls) and counted
+        assert int(alice.status.values["not_controller"]) == refused0
+    finally:
+        bridge.stop()
+        viewer.close()
+        alice.close()
+        app.stop()
+
+
 ACCESS = """\
 operators = ["op"]
 viewers = ["view"]

@@ -109,14 +109,32 @@ def _record(dev_sim, remote, seconds: float, own: np.ndarray, hand=None) -> list
 
 
 @pytest.mark.needs_sim
-@pytest.mark.xfail(strict=False, reason="open in #19: in one of three fresh-clone runs, beside the suite, the "
-                   "device's forces went off during the robot's silence (|command - gravity| = 1.47 N: no "
-                   "command at all), the heartbeat loss of remote sessions under load")
-def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_holds_when_the_operator_stops():
+def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_holds_when_the_operator_stops(
+        tmp_path, monkeypatch):
+    """A heartbeat loss here (the device's forces off during the robot's silence: seen in
+    fresh-clone runs as |command - gravity| = 1.47 N, no command at all) is a skip only when
+    the machine itself stopped running threads for nearly the timeout (MachinePauses)."""
+    from cinegen.stalls import MachinePauses
+
+    t0 = time.monotonic()
+    with MachinePauses() as pauses:
+        try:
+            _fade_out_and_back(tmp_path, monkeypatch)
+        except AssertionError as exc:
+            why = pauses.explain_heartbeat_loss(str(exc), t0, what="the fade test")
+            if why is None:
+                raise
+            pytest.skip(why)
+
+
+def _fade_out_and_back(tmp_path, monkeypatch):
     from cinegen.device import Device
+    from cinegen.stalls import ENV
     from cinegen.teleop import TeleopSession, TeleopSettings
 
     silence, fade = 0.25, 0.5
+    stalls = tmp_path / "stalls.txt"
+    monkeypatch.setenv(ENV, str(stalls))  # the session's keepalive traces a stall of this process
     endpoint = f"tcp/127.0.0.1:{_free_port()}"
     proc = _start_robot(endpoint)
     watcher = remote = dev = session = None
@@ -153,12 +171,14 @@ def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_hold
         lag = 0.03  # s, host tick -> firmware command on this loaded machine
         over = [(t - t_zero, f) for t, f, _ in silent if t > t_zero + lag and f > 0.05]
         fw = sim.status()  # a failure says whether the device faulted and how long the host was silent
-        why = (f"device state {fw.state}, faults {fw.faults:#x}, last fault {fw.last_fault}, "
-               f"host's longest silence {dev.stats.send_gap_max * 1e3:.1f} ms")
+        why = (f"device state {fw.state}, faults {', '.join(dev.faults.names) or fw.faults}, last fault "
+               f"{fw.last_fault}, host's longest silence {dev.stats.send_gap_max * 1e3:.1f} ms")
+        if stalls.exists() and "Timeout" in stalls.read_text():
+            why += f"; stall traces:\n{stalls.read_text()[-6000:]}"
         assert not over, f"force after the fade ended: {over[:5]} ({why})"
         env = [(t - t_last, f) for t, f, _ in silent
                if f > settings.max_force * min(1.0, max(0.0, (t_zero + lag - t) / fade)) + 0.1]
-        assert not env, f"force above the fade's envelope: {env[:5]}"
+        assert not env, f"force above the fade's envelope: {env[:5]} ({why})"
         assert max(f for t, f, _ in silent if t <= t_last + silence) > 0.5  # it was felt until the silence
 
         # the robot comes back (it was never told anything: it resumes tracking the hand)
@@ -171,13 +191,13 @@ def test_a_silent_robot_fades_the_operator_force_out_and_back_and_the_robot_hold
         # there: 10.15 N seen 1.17 s later, the firmware's limit is on the sum)
         env = [(t - t_back, f) for t, f, _ in back if t - t_back < fade - lag
                and f > settings.max_force * min(1.0, max(0.0, (t - t_back + lag) / fade)) + 0.1]
-        assert not env, f"force rose faster than the fade: {env[:5]}"
+        assert not env, f"force rose faster than the fade: {env[:5]} (faults {', '.join(dev.faults.names)})"
         assert remote.fade.gain == 1.0
 
-        # the operator stops: the robot holds by itself, within 100 ms on its own clock
+        # the operator stops (its link open, nothing sent: not a hand-over): the robot holds by
+        # itself, within 100 ms on its own clock
         session.stop()
         session = None
-        remote.close()
         history = []
         t_end = time.monotonic() + 1.0
         while time.monotonic() < t_end:
@@ -311,3 +331,44 @@ def test_a_state_assembled_before_any_status_message_is_not_reported_as_tracking
     send(1.0, RobotStatus.HOLDING, ("status",))
     send(1.004, RobotStatus.TRACKING, ("status", "joints", "tool"))
     assert rr.state().status is RobotStatus.TRACKING and rr.state().reason == "" and rr.states == 2
+
+
+def test_feedback_fades_out_while_another_operator_controls_and_close_hands_control_back():
+    from cinegen.teleop.cli import remote_status
+    from cinegen.teleop.net import wire
+    from cinegen.teleop.net.fade import FeedbackFade
+    from cinegen.teleop.net.remote import RemoteRobot
+    from cinegen.teleop.robot_side import RobotCommand, RobotState, RobotStatus
+
+    now = [0.0]
+    fake = FakeSession()
+    rr = RemoteRobot(fake, "puma", nq=6, operator="alice@1f", fade=FeedbackFade(silence=0.1, fade=0.2),
+                     clock=lambda: now[0])
+    keys = wire.Keys("puma")
+
+    def state(t, controller):
+        st = RobotState(t=t, command_seq=0, q=np.zeros(6), tool=np.r_[0.4, 0.1, 0.5, 0, 0, 0, 1.0], dq=np.zeros(6),
+                        wrench=np.zeros(6), status=RobotStatus.TRACKING)
+        for part, msg in wire.encode_state(st, "puma", values={"controller": controller}).items():
+            fake.callbacks[getattr(keys, f"state_{part}")](Sample(msg))
+
+    for k in range(100):  # alice controls: the feedback rises to full (over the fade's 0.2 s)
+        now[0] = k * 4e-3
+        state(now[0], "alice@1f")
+        gain = rr.feedback_gain()
+    assert gain == 1.0 and rr.controlled_by_other is None and "CONTROLLED BY" not in remote_status(rr)
+    t_own = now[0]  # alice's last state in control
+    for k in range(1, 101):  # bob took over: the states still come, alice's feedback fades as for silence
+        now[0] = t_own + k * 4e-3
+        state(now[0], "bob@2e")
+        gain = rr.feedback_gain()
+        assert gain == pytest.approx(float(np.clip(1.0 - (now[0] - t_own - 0.1) / 0.2, 0.0, 1.0)), abs=1e-9)
+    assert gain == 0.0 and rr.controlled_by_other == "bob@2e"
+    assert "CONTROLLED BY bob@2e: this operator's commands are refused" in remote_status(rr)
+
+    rr.command(RobotCommand(seq=41, t=7.0, pose=np.r_[0.4, 0.1, 0.5, 0, 0, 0, 1.0]))
+    now[0] += 0.25
+    rr.close()  # the last command again, seq + 1, marked release, 0.25 s later on its clock
+    sent = [wire.decode_command_pose(d) for k, d in fake.puts if k == keys.cmd_pose]
+    assert [(c.seq, c.operator, c.release) for c in sent] == [(41, "alice@1f", False), (42, "alice@1f", True)]
+    assert sent[1].t == pytest.approx(7.25) and sent[1].pose.tolist() == sent[0].pose.tolist()

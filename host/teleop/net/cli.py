@@ -19,8 +19,8 @@ import threading
 import time
 
 from cinegen.errors import CinegenError
-from cinegen.teleop.net.zconfig import (DEFAULT_ENDPOINT, Access, NetConfigError, check_endpoint, is_loopback,
-                                        zenoh_reason)
+from cinegen.teleop.net.zconfig import (DEFAULT_CONTROL_LEASE, DEFAULT_ENDPOINT, Access, NetConfigError, Tls,
+                                        add_tls_arguments, check_endpoint, is_loopback, zenoh_reason)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,7 +35,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--silence-timeout", type=float, default=0.05, help="hold after this long without a command (s)")
     parser.add_argument("--stale-after", type=float, default=0.1, help="drop commands this much later than the link's best (s)")
     parser.add_argument("--state-rate", type=float, default=250.0, help="state messages per second (default 250)")
+    parser.add_argument("--control-lease", type=float, default=DEFAULT_CONTROL_LEASE,
+                        help="an operator silent this long may be replaced: another operator's command then "
+                             f"takes control of the robot (s, default {DEFAULT_CONTROL_LEASE:g})")
     parser.add_argument("--duration", type=float, help="stop after this many seconds")
+    add_tls_arguments(parser, listening=True)
     from cinegen.pacing import add_realtime_arguments
 
     add_realtime_arguments(parser, "the robot's 1 kHz loop")
@@ -75,9 +79,11 @@ def require_access(listen: str, connect=(), access: Access | None = None) -> Non
                              "give --access FILE (users, operators, viewers)")
 
 
-def open_endpoint_session(listen: str, connect=(), access: Access | None = None, base_key: str = ""):
+def open_endpoint_session(listen: str, connect=(), access: Access | None = None, base_key: str = "",
+                          tls: Tls | None = None):
     """The robot endpoint's Zenoh session: loopback needs nothing, anything else an
-    access file (authentication + access control on the command keys)."""
+    access file (authentication + access control on the command keys); a tls/ endpoint
+    its certificate files (`tls`)."""
     import zenoh
 
     from cinegen.teleop.net.zconfig import session_config
@@ -85,7 +91,7 @@ def open_endpoint_session(listen: str, connect=(), access: Access | None = None,
     require_access(listen, connect, access)
     if access is None:
         try:
-            return zenoh.open(session_config(listen=[listen], connect=list(connect)))
+            return zenoh.open(session_config(listen=[listen], connect=list(connect), tls=tls))
         except zenoh.ZError as exc:
             raise NetConfigError(f"cannot listen on {listen}: {zenoh_reason(exc)}") from None
     fd, dict_path = tempfile.mkstemp(prefix="cinegen-users-", suffix=".txt")
@@ -93,7 +99,7 @@ def open_endpoint_session(listen: str, connect=(), access: Access | None = None,
         with os.fdopen(fd, "w") as fh:
             fh.write(access.dictionary())
         conf = session_config(listen=[listen], connect=list(connect), dictionary_file=dict_path,
-                              acl=access.acl(base_key))
+                              acl=access.acl(base_key), tls=tls)
         try:
             return zenoh.open(conf)
         except zenoh.ZError as exc:
@@ -113,6 +119,7 @@ def run(args) -> int:
     for c in args.connect:
         check_endpoint(c)
     access = load_access(args.access) if args.access else None
+    tls = Tls.from_args(args, [args.zenoh, *args.connect], listening=True)
     require_access(args.zenoh, args.connect, access)
     world = raff.load(args.robot_file)
     if not world.robots:
@@ -123,7 +130,7 @@ def run(args) -> int:
     name = args.name or rid
     keys = Keys(name)
     for label, v in (("--silence-timeout", args.silence_timeout), ("--stale-after", args.stale_after),
-                     ("--state-rate", args.state_rate)):
+                     ("--state-rate", args.state_rate), ("--control-lease", args.control_lease)):
         if not v > 0:
             raise CinegenError(f"{label} must be > 0, got {v:g}")
     robot = world.robots[rid]
@@ -131,14 +138,14 @@ def run(args) -> int:
 
     priority, cpu = realtime_options(args)
     sim = SimulatedRobot(robot, world.obstacles, link=args.link)
-    session = open_endpoint_session(args.zenoh, args.connect, access, keys.base)
+    session = open_endpoint_session(args.zenoh, args.connect, access, keys.base, tls=tls)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     every = max(1, round(1.0 / (args.state_rate * sim.period)))
     server = RobotServer(sim, session, name, silence_timeout=args.silence_timeout, stale_after=args.stale_after,
                          state_every=every, joint_names=[f"q{i}" for i in range(robot.model.nq)], realtime=priority,
-                         cpu=cpu).start()
+                         cpu=cpu, control_lease=args.control_lease).start()
     print(f"robot {name} ({rid}, {robot.model.nq} joints) on {args.zenoh}: commands {keys.cmd_all}, "
           f"state {keys.state_all}, loop {server.loop.scheduling}", flush=True)
     t_end = None if args.duration is None else time.monotonic() + args.duration
@@ -150,5 +157,6 @@ def run(args) -> int:
         c = server.counters()
         session.close()
         print(f"robot {name} stopped, holding: {c.applied} commands applied, {c.stale} stale, "
-              f"{c.out_of_order} out of order, {c.malformed} malformed, {c.holds} holds", flush=True)
+              f"{c.out_of_order} out of order, {c.malformed} malformed, {c.holds} holds, "
+              f"{c.claims} operators in control, {c.not_controller} refused (another operator controlled)", flush=True)
     return 0
