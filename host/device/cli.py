@@ -57,38 +57,39 @@ def run(args) -> int:
 
 
 def _clear(dev, report_s: float = 0.3, settle_s: float = 0.5) -> int:
-    """Clear, then read the device's own fault report back: what it cleared, and what stays
-    latched because its cause is still there (exit 1). The device reports its faults every
-    100 ms while any is set, and at once after a clear (protocol/cinegen.dbc)."""
+    """Clear, then read the device's own fault report back: what it cleared, and what is
+    still there because its cause is (latched or active: exit 1). The device reports its
+    faults every 100 ms while any is set, and at once after a clear (protocol/cinegen.dbc)."""
     import time
 
     from cinegen.device.faults import describe
     from cinegen.device.state import fault_names
 
-    def latched():
-        return fault_names(dev.faults.latched)
+    def faults():
+        return fault_names(dev.faults.latched), fault_names(dev.faults.active | dev.faults.latched)
 
-    def report_within(seconds, changed=lambda names: bool(names)):
+    def report_within(seconds, done):
         t_end = time.monotonic() + seconds
-        while not changed(latched()) and time.monotonic() < t_end:
+        while not done(*faults()) and time.monotonic() < t_end:
             time.sleep(0.01)
-        return latched()
+        return faults()
 
     try:
         dev.wait_state(1.0)
-        before = report_within(report_s)
-        if not before:
-            print(f"{dev.url}: no latched fault (device {dev.device_state})")
-            return 0
-        dev.clear_faults()
-        after = report_within(settle_s, lambda names: names != before)
-        cleared = [n for n in before if n not in after]
+        latched, present = report_within(report_s, lambda _latched, present: bool(present))
+        cleared = []
+        if latched:
+            dev.clear_faults()
+            _latched, present = report_within(settle_s, lambda now, _present: now != latched)
+            cleared = [n for n in latched if n not in present]
         if cleared:
             print(f"{dev.url}: cleared {', '.join(cleared)} (device {dev.device_state}; forces stay off until "
                   "a tool enables them)")
-        if after:
-            print(f"{dev.url}: still latched, its cause is still there: {describe(after)}")
+        if present:
+            print(f"{dev.url}: still there, its cause is present: {describe(present)}")
             return 1
+        if not cleared:
+            print(f"{dev.url}: no fault (device {dev.device_state})")
         return 0
     finally:
         dev.close()

@@ -367,17 +367,12 @@ def test_device_clear_acknowledges_a_heartbeat_loss_and_names_a_fault_whose_caus
             dev.wait_state(1.0)
             assert dev.device_state != "fault" and not dev.faults.latched, (dev.device_state, dev.faults)
         r = cinegen(sim, "device", "clear", "--device", sim["url"])
-        assert r.returncode == 0 and "no latched fault" in r.stdout
-        # a fault whose cause is still there stays latched, and says what to do
-        tc.inject("motor_open", motor=1)
-        with Device.open(sim["url"]) as dev:
-            dev.wait_state(1.0)
-            if dev.device_state != "fault":  # an open phase is seen once current is asked of it
-                _homed_in_the_dock(dev, tc)
-                dev.enable_forces(timeout=5.0)
-                dev.wait_device_state("fault", timeout=2.0)
+        assert r.returncode == 0 and "no fault" in r.stdout
+        # a fault whose cause is still there stays, and says what to do
+        tc.inject("supply_sag", voltage=5.0)  # below the firmware's minimum: supply_undervoltage
         r = cinegen(sim, "device", "clear", "--device", sim["url"])
-        assert r.returncode == 1 and "still latched, its cause is still there: " in r.stdout, (r.stdout, r.stderr)
+        assert r.returncode == 1, (r.stdout, r.stderr)
+        assert "still there, its cause is present: supply_undervoltage: " in r.stdout, r.stdout
     finally:
         tc.request(op="clear")  # the injected faults off
         r = cinegen(sim, "device", "clear", "--device", sim["url"])
