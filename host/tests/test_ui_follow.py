@@ -67,8 +67,10 @@ def test_the_viewer_draws_the_published_q_and_force_says_who_controls_and_comman
 def test_the_banner_escapes_what_the_robot_says_and_is_red_in_fault():
     st = RobotState(t=0.0, command_seq=0, q=np.zeros(1), tool=np.zeros(7), status=RobotStatus.FAULT,
                     reason="<script>x</script>")
+    from cinegen.ui.device_panel import RED
+
     kind, text = banner("puma", "tcp/127.0.0.1:7447", st, "<b>", 249.6)
-    assert kind == "fault" and "#c62828" in text and "<script>" not in text and "&lt;script&gt;" in text
+    assert kind == "fault" and f"background:{RED}" in text and "<script>" not in text and "&lt;script&gt;" in text
     assert "controlled by &lt;b&gt;" in text and "250 states/s" in text and "data-follow='fault'" in text
 
 

@@ -83,9 +83,14 @@ def render(report: DeviceReport | None, errors: dict[str, str]) -> tuple[str, st
         lines.append(f"<b>{html.escape(where)} failed</b>: {html.escape(text)}")
         if kind != "fault":
             colour = RED
-    body = "<br>".join(lines)
-    return kind, (f"<div data-device-state='{kind}' style='background:{colour};color:#fff;padding:6px 8px;"
-                  f"border-radius:6px;line-height:1.35'>{body}</div>")
+    return kind, banner_html("data-device-state", kind, colour, lines)
+
+
+def banner_html(attribute: str, kind: str, colour: str, lines: list[str]) -> str:
+    """A banner of the side panel: `lines` (HTML) on `colour`, its `attribute` (e.g.
+    data-device-state) set to `kind` for the page's tests and scripts."""
+    return (f"<div {attribute}='{kind}' style='background:{colour};color:#fff;padding:6px 8px;"
+            f"border-radius:6px;line-height:1.35'>{'<br>'.join(lines)}</div>")
 
 
 class DevicePanel:

@@ -19,10 +19,9 @@ import time
 
 import numpy as np
 
+from cinegen.ui.device_panel import GREEN, GREY, RED, banner_html
 from cinegen.ui.supervisor import SupervisedThread
 from cinegen.ui.twin import TeleopFrame
-
-GREEN, GREY, RED = "#2e7d32", "#616161", "#c62828"
 
 
 def banner(robot: str, endpoint: str, state, controller: str | None, rate_hz: float | None) -> tuple[str, str]:
@@ -40,9 +39,7 @@ def banner(robot: str, endpoint: str, state, controller: str | None, rate_hz: fl
         lines = [f"<b>following {where}</b> (read-only)", f"robot {what}", who]
         if rate_hz is not None:
             lines.append(f"{rate_hz:.0f} states/s")
-    body = "<br>".join(lines)
-    return kind, (f"<div data-follow='{kind}' style='background:{colour};color:#fff;padding:6px 8px;"
-                  f"border-radius:6px;line-height:1.35'>{body}</div>")
+    return kind, banner_html("data-follow", kind, colour, lines)
 
 
 class FollowBridge:
