@@ -372,3 +372,11 @@ def test_feedback_fades_out_while_another_operator_controls_and_close_hands_cont
     sent = [wire.decode_command_pose(d) for k, d in fake.puts if k == keys.cmd_pose]
     assert [(c.seq, c.operator, c.release) for c in sent] == [(41, "alice@1f", False), (42, "alice@1f", True)]
     assert sent[1].t == pytest.approx(7.25) and sent[1].pose.tolist() == sent[0].pose.tolist()
+
+
+def test_a_bad_operator_id_is_refused_when_the_remote_robot_is_made_not_in_the_loop():
+    from cinegen.teleop.net.remote import RemoteRobot
+    from cinegen.teleop.net.wire import WireError
+
+    with pytest.raises(WireError, match="operator id 'al ice'"):
+        RemoteRobot(FakeSession(), "puma", nq=6, operator="al ice")

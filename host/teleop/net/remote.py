@@ -60,7 +60,7 @@ class RemoteRobot(RobotEndpoint):
         import zenoh
 
         self.session, self.own_session = session, own_session
-        self.operator = operator or _session_id(session)
+        self.operator = wire.check_operator(operator or _session_id(session))  # a bad id fails here, not in the loop
         self.follows_rotation = follows_rotation
         self.fade = fade or FeedbackFade()
         self.clock = clock

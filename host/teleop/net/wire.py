@@ -153,9 +153,15 @@ def _tag(header) -> Tag:
                m["release"] is not None)
 
 
-def _command_tag(cmd: RobotCommand, operator: str) -> str:
+def check_operator(operator: str) -> str:
+    """An operator id as a command carries it ("" names none), or a WireError."""
     if operator and not re.fullmatch(OPERATOR, operator):
         raise WireError(f"operator id {operator!r}: use 1-64 of A-Z a-z 0-9 _ . @ : -")
+    return operator
+
+
+def _command_tag(cmd: RobotCommand, operator: str) -> str:
+    check_operator(operator)
     return (f"{WORLD_FRAME};seq={cmd.seq & 0xFFFFFFFF}" + (f";op={operator}" if operator else "")
             + (";clutched" if cmd.clutched else "") + (";release" if cmd.release else ""))
 
