@@ -208,28 +208,27 @@ def main(argv=None) -> int:
     adopt_orphans()
     load = busy(args.load)
     keep = {p.pid for p in load}
-    pauses = stalls.MachinePauses().__enter__()  # the whole run: how often the machine itself stopped
-    try:
-        for n in range(1, args.loops + 1):
-            if args.minutes is not None and time.monotonic() - t0 > 60 * args.minutes:
-                break
-            steps = [run_step(n, name, step_args, keep) for name, step_args in STEPS]
-            loops.append(steps)
-            line = ", ".join(f"{s.name} {s.tests - s.skipped - len(s.failed)}/{s.tests - s.skipped} "
-                             f"in {s.seconds:.0f} s" for s in steps)
-            print(f"loop {n}/{args.loops}: {line}; load {os.getloadavg()[0]:.1f}", flush=True)
-            for s in steps:
-                for f in s.failed:
-                    print(f"  FAILED {s.name}: {f}", flush=True)
-            if args.doc is not None:  # after every loop: a run cut short still leaves its table
-                write_doc(table(loops, args.loops, args.load, started, pauses), args.doc)
-    except KeyboardInterrupt:
-        print("timing-loop: interrupted; the table counts the loops that finished", flush=True)
-    finally:
-        pauses.__exit__(None, None, None)
-        for p in load:
-            p.kill()
-            p.wait()
+    with stalls.MachinePauses() as pauses:  # the whole run: how often the machine itself stopped
+        try:
+            for n in range(1, args.loops + 1):
+                if args.minutes is not None and time.monotonic() - t0 > 60 * args.minutes:
+                    break
+                steps = [run_step(n, name, step_args, keep) for name, step_args in STEPS]
+                loops.append(steps)
+                line = ", ".join(f"{s.name} {s.tests - s.skipped - len(s.failed)}/{s.tests - s.skipped} "
+                                 f"in {s.seconds:.0f} s" for s in steps)
+                print(f"loop {n}/{args.loops}: {line}; load {os.getloadavg()[0]:.1f}", flush=True)
+                for s in steps:
+                    for f in s.failed:
+                        print(f"  FAILED {s.name}: {f}", flush=True)
+                if args.doc is not None:  # after every loop: a run cut short still leaves its table
+                    write_doc(table(loops, args.loops, args.load, started, pauses), args.doc)
+        except KeyboardInterrupt:
+            print("timing-loop: interrupted; the table counts the loops that finished", flush=True)
+        finally:
+            for p in load:
+                p.kill()
+                p.wait()
     text = table(loops, args.loops, args.load, started, pauses)
     print(text)
     if args.doc is not None and loops:
