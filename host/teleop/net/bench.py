@@ -162,14 +162,9 @@ def zenoh_path(robot_ns, client_ns, host: str, seconds: float, lab=None, relay=F
         with os.fdopen(fd, "w") as fh:
             fh.write('operators = ["bench"]\n[users]\nbench = "bench-secret"\n')
         access, login = ["--access", path], ["bench", "bench-secret"]
-    robot = subprocess.Popen(wrap(robot_ns, [*CINEGEN, "robot", _robot_file(), "--zenoh", endpoint, "--state-rate", str(STATE_RATE),
-                                             "--stale-after", "0.5", *access]),
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    robot = _start_robot(wrap(robot_ns, _robot_argv(endpoint, *access)))
     rel = None
     try:
-        line = robot.stdout.readline()
-        if not line.startswith("robot "):
-            raise RuntimeError(f"robot endpoint did not start: {line!r} {robot.stderr.read()}")
         connect = endpoint
         if relay:
             rel = subprocess.Popen(wrap(client_ns, [*LAB, "relay", "tcp", "127.0.0.1:0", f"{host}:{port}", str(DELAY),
@@ -187,17 +182,27 @@ def zenoh_path(robot_ns, client_ns, host: str, seconds: float, lab=None, relay=F
         robot.communicate(timeout=30)
 
 
+def _robot_argv(endpoint: str, *extra: str) -> list[str]:
+    return [*CINEGEN, "robot", _robot_file(), "--zenoh", endpoint, "--state-rate", str(STATE_RATE),
+            "--stale-after", "0.5", *extra]
+
+
+def _start_robot(argv: list[str]) -> subprocess.Popen:
+    """A `cinegen robot` once it says it serves (its first line), else RuntimeError."""
+    robot = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = robot.stdout.readline()
+    if not line.startswith("robot "):
+        robot.kill()
+        raise RuntimeError(f"robot endpoint did not start: {line!r} {robot.stderr.read()}")
+    return robot
+
+
 def viewers_path(n: int, seconds: float) -> dict:
     """The operator probe's 1 kHz loop on loopback with `n` viewers attached to the robot."""
-    port = _free_port()
-    endpoint = f"tcp/127.0.0.1:{port}"
-    robot = subprocess.Popen([*CINEGEN, "robot", _robot_file(), "--zenoh", endpoint, "--state-rate", str(STATE_RATE),
-                              "--stale-after", "0.5"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    robot = _start_robot(_robot_argv(endpoint))
     viewers = None
     try:
-        line = robot.stdout.readline()
-        if not line.startswith("robot "):
-            raise RuntimeError(f"robot endpoint did not start: {line!r} {robot.stderr.read()}")
         if n:
             viewers = subprocess.Popen([*LAB, "viewers", endpoint, "puma", str(n)], stdin=subprocess.PIPE,
                                        stdout=subprocess.PIPE, text=True)
