@@ -162,9 +162,9 @@ def zenoh_path(robot_ns, client_ns, host: str, seconds: float, lab=None, relay=F
         with os.fdopen(fd, "w") as fh:
             fh.write('operators = ["bench"]\n[users]\nbench = "bench-secret"\n')
         access, login = ["--access", path], ["bench", "bench-secret"]
-    robot = _start_robot(wrap(robot_ns, _robot_argv(endpoint, *access)))
-    rel = None
+    robot = rel = None
     try:
+        robot = _start_robot(wrap(robot_ns, _robot_argv(endpoint, *access)))
         connect = endpoint
         if relay:
             rel = subprocess.Popen(wrap(client_ns, [*LAB, "relay", "tcp", "127.0.0.1:0", f"{host}:{port}", str(DELAY),
@@ -178,8 +178,9 @@ def zenoh_path(robot_ns, client_ns, host: str, seconds: float, lab=None, relay=F
         if rel is not None:
             rel.stdin.close()
             rel.wait(timeout=10)
-        robot.terminate()
-        robot.communicate(timeout=30)
+        if robot is not None:
+            robot.terminate()
+            robot.communicate(timeout=30)
 
 
 def _robot_argv(endpoint: str, *extra: str) -> list[str]:
