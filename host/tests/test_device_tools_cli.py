@@ -281,6 +281,45 @@ def test_move_to_and_hold_reach_the_target_by_the_simulators_truth(sim, monkeypa
         tc.close()
 
 
+def test_device_clear_acknowledges_a_heartbeat_loss_and_names_a_fault_whose_cause_remains(sim, monkeypatch):
+    from cinegen.device import Device, DeviceError
+    from cinegen.sim.truth_server import TruthClient
+
+    monkeypatch.setenv("XDG_RUNTIME_DIR", sim["env"]["XDG_RUNTIME_DIR"])
+    tc = TruthClient(sim["truth"])
+    try:
+        with Device.open(sim["url"]) as dev:
+            dev.wait_state(1.0)
+            time.sleep(0.3)  # its fault report comes every 100 ms while a fault is set
+            if dev.device_state != "ready" or "not_calibrated" in dev.faults.names:  # (a flash or reset before)
+                tc.dock()
+                dev.calibrate(timeout=20.0)
+            tc.set_hand_target([0.0, 0.0, -0.16])
+            _settled(dev)
+            dev.enable_forces(timeout=5.0)
+            tc.inject("host_silence", on=1)  # everything the host sends is lost: the heartbeat times out
+            dev.wait_device_state("fault", timeout=2.0)
+            tc.inject("host_silence", on=0)
+            with pytest.raises(DeviceError, match=r"cinegen device clear --device " + sim["url"]):
+                dev.enable_forces(timeout=0.5)  # refused, and the refusal says how to acknowledge it
+        r = cinegen(sim, "device", "clear", "--device", sim["url"])
+        assert r.returncode == 0 and f"{sim['url']}: cleared heartbeat_timeout" in r.stdout, (r.stdout, r.stderr)
+        with Device.open(sim["url"]) as dev:  # the device's own report, read afresh
+            dev.wait_state(1.0)
+            assert dev.device_state != "fault" and not dev.faults.latched, (dev.device_state, dev.faults)
+        r = cinegen(sim, "device", "clear", "--device", sim["url"])
+        assert r.returncode == 0 and "no fault" in r.stdout
+        # a fault whose cause is still there stays, and says what to do
+        tc.inject("supply_sag", voltage=5.0)  # below the firmware's minimum: supply_undervoltage
+        r = cinegen(sim, "device", "clear", "--device", sim["url"])
+        assert r.returncode == 1, (r.stdout, r.stderr)
+        assert "still there, its cause is present: supply_undervoltage: " in r.stdout, r.stdout
+    finally:
+        tc.request(op="clear")  # the injected faults off
+        r = cinegen(sim, "device", "clear", "--device", sim["url"])
+        tc.close()
+
+
 # --- 4/5. bus logs ------------------------------------------------------------------------------
 def test_bus_log_without_record_writes_no_task_file_and_a_real_blf(sim):
     import can
@@ -343,37 +382,3 @@ def test_param_reset_needs_yes_then_loads_the_table_defaults(sim):
     info = json.loads(cinegen(sim, "device", "info", "--device", url, "--json").stdout)
     assert info["calibrated"] is False
 
-
-def test_device_clear_acknowledges_a_heartbeat_loss_and_names_a_fault_whose_cause_remains(sim, monkeypatch):
-    from cinegen.device import Device, DeviceError
-    from cinegen.sim.truth_server import TruthClient
-
-    monkeypatch.setenv("XDG_RUNTIME_DIR", sim["env"]["XDG_RUNTIME_DIR"])
-    tc = TruthClient(sim["truth"])
-    try:
-        with Device.open(sim["url"]) as dev:
-            _homed_in_the_dock(dev, tc)
-            tc.set_hand_target([0.0, 0.0, -0.16])
-            _settled(dev)
-            dev.enable_forces(timeout=5.0)
-            tc.inject("host_silence", on=1)  # everything the host sends is lost: the heartbeat times out
-            dev.wait_device_state("fault", timeout=2.0)
-            tc.inject("host_silence", on=0)
-            with pytest.raises(DeviceError, match=r"cinegen device clear --device " + sim["url"]):
-                dev.enable_forces(timeout=0.5)  # refused, and the refusal says how to acknowledge it
-        r = cinegen(sim, "device", "clear", "--device", sim["url"])
-        assert r.returncode == 0 and f"{sim['url']}: cleared heartbeat_timeout" in r.stdout, (r.stdout, r.stderr)
-        with Device.open(sim["url"]) as dev:  # the device's own report, read afresh
-            dev.wait_state(1.0)
-            assert dev.device_state != "fault" and not dev.faults.latched, (dev.device_state, dev.faults)
-        r = cinegen(sim, "device", "clear", "--device", sim["url"])
-        assert r.returncode == 0 and "no fault" in r.stdout
-        # a fault whose cause is still there stays, and says what to do
-        tc.inject("supply_sag", voltage=5.0)  # below the firmware's minimum: supply_undervoltage
-        r = cinegen(sim, "device", "clear", "--device", sim["url"])
-        assert r.returncode == 1, (r.stdout, r.stderr)
-        assert "still there, its cause is present: supply_undervoltage: " in r.stdout, r.stdout
-    finally:
-        tc.request(op="clear")  # the injected faults off
-        r = cinegen(sim, "device", "clear", "--device", sim["url"])
-        tc.close()
