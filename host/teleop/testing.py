@@ -61,3 +61,43 @@ class ArmRobot:
             place = pin.SE3(down, np.array([0.15, 0, 0]))
             g.addGeometryObject(pin.GeometryObject(f"link{j}", j, 0, place, coal.Capsule(self.radius, 0.3 - 2 * self.radius - 1e-3)))
         return g
+
+
+@dataclass
+class BallRobot:
+    """Cartesian x, y, z (prismatic, 1 kg per carriage) carrying a ball of `radius` centred
+    on its tool frame link3: a robot whose contact with a flat face has a closed form (the
+    ball touches when the tool is `radius` in front of the face, along its normal)."""
+
+    model: pin.Model = None
+    q0: np.ndarray = None
+    loops: list = field(default_factory=list)
+    devices: list = field(default_factory=list)
+    actuated: np.ndarray = None
+    radius: float = 0.01
+    is_tree: bool = True
+
+    def __post_init__(self):
+        m = pin.Model()
+        j = 0
+        for k, axis in enumerate((pin.JointModelPX(), pin.JointModelPY(), pin.JointModelPZ())):
+            j = m.addJoint(j, axis, pin.SE3.Identity(), f"j{k + 1}")
+            m.appendBodyToJoint(j, pin.Inertia(1.0, np.zeros(3), np.eye(3) * 0.01), pin.SE3.Identity())
+            m.addFrame(pin.Frame(f"link{k + 1}", j, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+        m.lowerPositionLimit[:] = -0.5
+        m.upperPositionLimit[:] = 0.5
+        m.effortLimit[:] = 100.0
+        self.model = m
+        self.q0 = np.zeros(3)
+        self.actuated = np.ones(3, dtype=bool)
+
+    def frame_of(self, link):
+        return self.model.getFrameId(f"link{link}")
+
+    def joint_of(self, link):
+        return self.model.frames[self.frame_of(link)].parentJoint
+
+    def geometry_model(self):
+        g = pin.GeometryModel()
+        g.addGeometryObject(pin.GeometryObject("ball", 3, 0, pin.SE3.Identity(), coal.Sphere(self.radius)))
+        return g

@@ -12,7 +12,7 @@ from pycdr2 import IdlStruct
 from pycdr2.types import float64, int32, sequence, uint8, uint32
 
 from cinegen.teleop.net import wire
-from cinegen.teleop.robot_side import RobotCommand, RobotState, RobotStatus
+from cinegen.teleop.robot_side import ContactPrimitive, RobotCommand, RobotState, RobotStatus
 
 
 # --- the ROS 2 layouts (builtin_interfaces, std_msgs, geometry_msgs, sensor_msgs, diagnostic_msgs)
@@ -96,6 +96,24 @@ class DiagnosticStatus(IdlStruct, typename="diagnostic_msgs::msg::dds_::Diagnost
     message: str
     hardware_id: str
     values: sequence[KeyValue]
+
+
+# cinegen_msgs, written here from host/teleop/net/cinegen_msgs/msg/*.msg
+@dataclass
+class ContactPrimitiveMsg(IdlStruct, typename="cinegen_msgs::msg::dds_::ContactPrimitive_"):
+    kind: uint8
+    point: Point
+    normal: Vector3
+    radius: float64
+    stiffness: float64
+    damping: float64
+    friction: float64
+
+
+@dataclass
+class ContactModelMsg(IdlStruct, typename="cinegen_msgs::msg::dds_::ContactModel_"):
+    header: Header
+    primitives: sequence[ContactPrimitiveMsg]
 
 
 # --- strategies -------------------------------------------------------------------------------
@@ -186,7 +204,7 @@ def test_a_wrench_from_another_instant_is_not_used():
 @given(data=st.binary(max_size=300))
 def test_garbage_is_a_wire_error_never_a_crash(data):
     for decode in (wire.decode_command_pose, wire.decode_joints, wire.decode_tool, wire.decode_wrench,
-                   wire.decode_status):
+                   wire.decode_status, wire.decode_contact_model):
         try:
             decode(data)
         except wire.WireError:
@@ -220,3 +238,85 @@ def test_key_expressions_are_versioned_and_checked():
     for bad in ("a/b", "*", "", "x y"):
         with pytest.raises(wire.WireError, match="key expression"):
             wire.Keys(bad)
+
+
+# --- the contact model (cinegen_msgs/msg/ContactModel) ----------------------------------------
+positive = st.floats(min_value=0.0, max_value=1e6, allow_nan=False, allow_infinity=False)
+unit_ish = st.lists(st.floats(min_value=-1.0, max_value=1.0, allow_nan=False), min_size=3, max_size=3).filter(
+    lambda v: np.linalg.norm(v) > 1e-3).map(np.array)
+planes = st.builds(lambda p, n, k, b, mu: ContactPrimitive("plane", p, n, stiffness=k, damping=b, friction=mu),
+                   vec(3), unit_ish, positive, positive, positive)
+spheres = st.builds(lambda p, r, k, b: ContactPrimitive("sphere", p, None, radius=r, stiffness=k, damping=b),
+                    vec(3), st.floats(min_value=1e-6, max_value=10.0), positive, positive)
+
+
+@settings(max_examples=200, deadline=None)
+@given(t=times, ack=seqs, prims=st.lists(st.one_of(planes, spheres), max_size=6))
+def test_contact_model_decodes_with_an_independent_cdr(t, ack, prims):
+    data = wire.encode_contact_model(t, ack, prims)
+    msg = ContactModelMsg.deserialize(data)
+    assert msg.header.frame_id == f"world;ack={ack}"
+    assert msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec == _stamp_ns(t)
+    assert len(msg.primitives) == len(prims)
+    for m, p in zip(msg.primitives, prims):
+        assert m.kind == (0 if p.kind == "plane" else 1)  # PLANE=0, SPHERE=1 of the .msg
+        assert [m.point.x, m.point.y, m.point.z] == p.point.tolist()
+        assert (m.radius, m.stiffness, m.damping, m.friction) == (p.radius, p.stiffness, p.damping, p.friction)
+        if p.kind == "plane":  # sent unit length
+            n = np.array([m.normal.x, m.normal.y, m.normal.z])
+            assert n == pytest.approx(p.normal / np.linalg.norm(p.normal), abs=1e-12)
+        else:
+            assert (m.normal.x, m.normal.y, m.normal.z) == (0.0, 0.0, 0.0)
+    t2, ack2, back = wire.decode_contact_model(data)
+    assert _stamp_ns(t2) == _stamp_ns(t) and ack2 == ack
+    assert [(b.kind, b.point.tolist(), b.radius, b.stiffness) for b in back] == \
+        [(p.kind, p.point.tolist(), p.radius, p.stiffness) for p in prims]
+    # the independent encoder's bytes decode the same with ours
+    assert len(wire.decode_contact_model(msg.serialize())[2]) == len(prims)
+
+
+def test_an_empty_model_is_a_valid_message_no_contact():
+    data = wire.encode_contact_model(2.5, 9, ())
+    msg = ContactModelMsg.deserialize(data)
+    assert msg.primitives == [] and msg.header.frame_id == "world;ack=9"
+    assert wire.decode_contact_model(data) == (2.5, 9, ())
+
+
+def _model_bytes(**change) -> bytes:
+    fields = dict(kind=0, point=Point(0.0, 0.0, 0.0), normal=Vector3(0.0, 0.0, 1.0), radius=0.0, stiffness=1e4,
+                  damping=60.0, friction=0.0)
+    fields.update(change)
+    header = Header(Time(1, 0), change.pop("frame_id", "world;ack=1"))
+    fields.pop("frame_id", None)
+    return ContactModelMsg(header, [ContactPrimitiveMsg(**fields)]).serialize()
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(kind=2), "kind 2"),
+    (dict(normal=Vector3(0.0, 0.0, 0.0)), "non-zero normal"),
+    (dict(point=Point(float("nan"), 0.0, 0.0)), "finite"),
+    (dict(stiffness=-1.0), ">= 0"),
+    (dict(damping=float("inf")), ">= 0"),
+    (dict(kind=1, radius=0.0), "radius > 0"),
+    (dict(frame_id="world;seq=1"), "ack=N"),
+])
+def test_a_bad_model_from_another_implementation_is_a_wire_error(change, match):
+    assert wire.decode_contact_model(_model_bytes())[2][0].stiffness == 1e4  # the unchanged one is fine
+    with pytest.raises(wire.WireError, match=match):
+        wire.decode_contact_model(_model_bytes(**change))
+
+
+def test_a_bad_primitive_is_refused_when_sent():
+    with pytest.raises(wire.WireError, match="kind"):
+        wire.encode_contact_model(0.0, 0, [ContactPrimitive("cone", np.zeros(3))])
+    with pytest.raises(wire.WireError, match="normal"):
+        wire.encode_contact_model(0.0, 0, [ContactPrimitive("plane", np.zeros(3), None, stiffness=1.0)])
+
+
+def test_the_msg_files_are_what_the_type_store_holds():
+    """The .msg text a ROS 2 package takes is the one registered (one source of truth)."""
+    text = (wire.MSG_DIR / "ContactModel.msg").read_text()
+    assert "ContactPrimitive[] primitives" in text and "std_msgs/Header header" in text
+    store = wire.typestore()
+    assert wire.CONTACT_MODEL in store.types and wire.CONTACT_PRIMITIVE in store.types
+    assert store.types[wire.CONTACT_PRIMITIVE].PLANE == 0 and store.types[wire.CONTACT_PRIMITIVE].SPHERE == 1

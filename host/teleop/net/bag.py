@@ -26,7 +26,7 @@ from cinegen.teleop.net import wire
 log = logging.getLogger(__name__)
 
 _TYPES = {"cmd/pose": wire.POSE, "cmd/joints": wire.JOINTS, "state/joints": wire.JOINTS, "state/tool": wire.POSE,
-          "state/wrench": wire.WRENCH, "state/status": wire.STATUS}
+          "state/wrench": wire.WRENCH, "state/status": wire.STATUS, "state/contact_model": wire.CONTACT_MODEL}
 
 
 class BagError(CinegenError):

@@ -7,7 +7,14 @@ this operator (`operator`: the robot obeys one at a time); `release()`, also don
 when its JointState and tool pose of one instant (same header.stamp) are both here; the
 wrench of that instant goes with them. `feedback_gain()` is how much of the reaction the
 operator should feel: it fades to 0 when the robot falls silent (fade.py), or when
-another operator controls it (its states then describe someone else's robot). `tap(key,
+another operator controls it (its states then describe someone else's robot).
+
+The robot's contact model (state/contact_model, model-mediated teleoperation) rides in
+`RobotState.contact_model` for `model_validity` s (operator clock) after the newest model
+message arrived, then it is () until another comes: a session with `device_contact` then
+clears it from the device (which, if the host itself stalls, fades it out by its own
+validity, docs/protocol.md). A model of an instant older than the one held is dropped;
+while another operator controls the robot no model is given. `tap(key,
 payload, t)`, when given, sees every payload sent and received (a recorder).
 
 Nothing runs in Zenoh's own threads: each key's samples wait in a ring channel (the
@@ -35,6 +42,10 @@ log = logging.getLogger(__name__)
 # samples of one key kept until the next pull: ~60 ms of the endpoint's 250 Hz state, a
 # loop that pulls at 1 kHz takes them long before; past it the oldest go (newest wins)
 RING_CAPACITY = 16
+# s on the operator's clock a received contact model stays valid: 25 of the endpoint's
+# 4 ms state periods (a few lost messages and tens of ms of jitter), well below the
+# feedback fade's 0.25 s silence: a model never outlives the robot's own silence rule
+MODEL_VALIDITY = 0.1
 
 
 def _session_id(session) -> str:
@@ -50,13 +61,14 @@ def _session_id(session) -> str:
 class RemoteRobot(RobotEndpoint):
     def __init__(self, session, robot: str, *, nq: int | None = None, own_session: bool = False,
                  fade: FeedbackFade | None = None, follows_rotation: bool = True, tap=None, clock=time.monotonic,
-                 wall_stamps: bool = False, operator: str | None = None):
+                 wall_stamps: bool = False, operator: str | None = None, model_validity: float = MODEL_VALIDITY):
         """follows_rotation: whether the robot tracks the target's orientation (the
         reaction's rotational spring, stage 4); fade: the silence rule (default
         FeedbackFade()); clock: the operator's clock of arrivals and the fade;
         wall_stamps: stamp commands with the wall clock when sent instead of their `t`
         (a TeleopSession's t is relative to its start); operator: this operator's id in
-        every command (default: the Zenoh session's id, unique per session)."""
+        every command (default: the Zenoh session's id, unique per session);
+        model_validity: how long a received contact model is used (s, operator clock)."""
         import zenoh
 
         self.session, self.own_session = session, own_session
@@ -73,6 +85,13 @@ class RemoteRobot(RobotEndpoint):
         # the fade's clock, so that feedback fades out when another operator takes over
         self._last_own_arrival: float | None = None
         self._last_command: RobotCommand | None = None  # the next seq of a release follows it
+        if not model_validity > 0:
+            raise ValueError(f"model_validity must be > 0 s, got {model_validity!r}")
+        self.model_validity = float(model_validity)
+        self._model: tuple = ()  # the newest contact model (robot world frame) ...
+        self._model_t: float | None = None  # ... its robot stamp
+        self._model_at: float | None = None  # ... and the operator clock when it arrived
+        self._models = 0
         self.keys = wire.Keys(robot)
         self._lock = threading.Lock()  # threads that ask for a state (the loop, a viewer)
         # the parts of the instants not yet complete, by stamp: the four keys arrive on
@@ -98,11 +117,11 @@ class RemoteRobot(RobotEndpoint):
         # status first, joints last: the order the endpoint publishes an instant in
         self._subs = [(n, session.declare_subscriber(getattr(self.keys, f"state_{n}"),
                                                      zenoh.handlers.RingChannel(RING_CAPACITY)))
-                      for n in ("status", "wrench", "tool", "joints")]
+                      for n in ("contact_model", "status", "wrench", "tool", "joints")]
         self._closed = False
 
     _DECODE = {"joints": wire.decode_joints, "tool": wire.decode_tool, "wrench": wire.decode_wrench,
-               "status": wire.decode_status}
+               "status": wire.decode_status, "contact_model": wire.decode_contact_model}
 
     def _pull(self) -> None:
         """Take what has arrived on every key (the caller's thread, under the lock)."""
@@ -120,6 +139,12 @@ class RemoteRobot(RobotEndpoint):
         except wire.WireError as exc:
             self._malformed += 1
             log.warning("robot %s message dropped: %s", name, exc)
+            return
+        if name == "contact_model":
+            t, _ack, prims = part
+            if self._model_t is None or t >= self._model_t:
+                self._model, self._model_t, self._model_at = prims, t, self.clock()
+                self._models += 1
             return
         if name == "status":
             if self._status is None or part.t >= self._status.t:  # statuses may interleave too
@@ -147,11 +172,19 @@ class RemoteRobot(RobotEndpoint):
             t=t, command_seq=ack, q=q, tool=tool[2], dq=dq, wrench=None if wrench is None else wrench[2],
             # no status message in yet (the keys' callbacks interleave): not known to track
             status=rep.status if rep is not None else RobotStatus.HOLDING,
-            reason=rep.reason if rep is not None else "no status from the robot yet")
+            reason=rep.reason if rep is not None else "no status from the robot yet",
+            contact_model=self._valid_model())
         self._states += 1
         self._last_arrival = self.clock()
         if self._controller_other() is None:
             self._last_own_arrival = self._last_arrival
+
+    def _valid_model(self) -> tuple:
+        """The contact model to render now: the newest, while it is valid and this operator
+        (or nobody) controls the robot; else ()."""
+        if self._model_at is None or self.clock() - self._model_at > self.model_validity:
+            return ()
+        return self._model if self._controller_other() is None else ()
 
     def _controller_other(self) -> str | None:
         """The operator controlling the robot if it is another one (the newest status)."""
@@ -217,9 +250,13 @@ class RemoteRobot(RobotEndpoint):
             return self._controller_other()
 
     def state(self) -> RobotState:
-        """The newest complete state (taking what has arrived first)."""
+        """The newest complete state (taking what has arrived first), with the contact
+        model valid now."""
         with self._lock:
             self._pull()
+            model = self._valid_model()
+            if model is not self._state.contact_model:
+                self._state = dataclasses.replace(self._state, contact_model=model)
             return self._state
 
     def _pulled(self, name: str):
@@ -232,6 +269,7 @@ class RemoteRobot(RobotEndpoint):
     last_arrival = property(lambda self: self._pulled("_last_arrival"),
                             doc="Operator clock when the newest state was assembled (None before one).")
 
+    models = property(lambda self: self._pulled("_models"), doc="Contact model messages taken so far.")
     status = property(lambda self: self._pulled("_status"),
                       doc="The newest status, with the endpoint's counters (None before the first).")
 

@@ -16,7 +16,8 @@ the network's rules so that no driver has to:
 - after `silence_timeout` without a valid command the driver is told to hold, and the
   status says why, within one period of the timeout (measured on the robot's clock);
 - the state is published every `state_every` periods: JointState, tool PoseStamped,
-  WrenchStamped, DiagnosticStatus (wire.py).
+  WrenchStamped, DiagnosticStatus (wire.py), and the driver's contact model
+  (cinegen_msgs/ContactModel, empty without contact) with each of them (`send_model`).
 
 Age across machines: the clocks of the two sides are not synchronised, so a command's age
 is judged by its delay above the smallest seen on this link, ``(rx - t) - min(rx - t)``,
@@ -66,6 +67,14 @@ class RobotDriver(RobotEndpoint):
     def effort_now(self) -> np.ndarray | None:
         """Joint torques for JointState.effort, if the driver has them."""
         return None
+
+    def contact_model(self) -> tuple:
+        """The robot's current contact model: ContactPrimitives in its world frame (a
+        plane the tool point meets, with the contact's stiffness and damping), () for no
+        contact or a driver that estimates none. The simulated robot knows its contact law
+        (contact_estimate.py); a real driver would estimate it from its F/T sensor and the
+        penetration. Published on state/contact_model with every state."""
+        return ()
 
     def close(self) -> None:
         self.hold("endpoint closed")
@@ -158,7 +167,9 @@ class RobotServer:
         self._holding = True
         self._ticks = 0
         self._pubs = {name: session.declare_publisher(getattr(self.keys, f"state_{name}"))
-                      for name in ("joints", "tool", "wrench", "status")}
+                      for name in ("joints", "tool", "wrench", "status", "contact_model")}
+        self._bad_model = False
+        self.send_model = True  # publish the driver's contact model with each state (False: none at all)
         # commands wait in ring channels that the loop empties each period: no Python runs
         # on Zenoh's threads, which would hold the interpreter lock at normal priority
         # while the SCHED_FIFO loop waits for it (remote.py says more)
@@ -251,6 +262,15 @@ class RobotServer:
                       "silent_since": "" if self.silent_since is None else repr(self.silent_since)}
         parts = wire.encode_state(state, self.robot, names=self.joint_names, effort=self.driver.effort_now(),
                                   values=values)
+        if self.send_model:  # before the state it belongs to: the operator has it when that state completes
+            try:
+                model = wire.encode_contact_model(state.t, state.command_seq, self.driver.contact_model())
+            except wire.WireError as exc:  # a driver's bad primitive: "no contact", said once
+                if not self._bad_model:
+                    log.warning("contact model not sent: %s", exc)
+                self._bad_model = True
+                model = wire.encode_contact_model(state.t, state.command_seq, ())
+            self._pubs["contact_model"].put(model)
         for name in ("status", "wrench", "tool", "joints"):  # joints last: it completes a state
             if name in parts:
                 self._pubs[name].put(parts[name])

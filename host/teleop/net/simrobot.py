@@ -10,7 +10,10 @@ Plant (pinocchio, forward dynamics by ABA each 0.5 ms sub-step, semi-implicit Eu
   links' convex hulls): a penalty force k*depth + c*depth-rate along the normal at the
   deepest point, which pushes back on the robot through its point Jacobian;
 - a wrist force/torque sensor on the driven link: the contact wrench on that link and
-  the links after it, about the tool point, world axes, plus Gaussian noise.
+  the links after it, about the tool point, world axes, plus Gaussian noise;
+- its contact model (model-mediated teleoperation, contact_estimate.py): the contacts of
+  those links with the obstacles as planes the tool point meets, with the penalty law's
+  stiffness and damping, from `model_margin` before touching.
 
 Controller (1 kHz): the commanded pose goes through one tracking step of the RAFF solver
 (the IK of cinegen.raff.solver, joint speed limited there), and a joint impedance
@@ -59,6 +62,7 @@ class SimSettings:
     contact_stiffness: float = 1.0e4  # N/m (10 N/mm)
     contact_damping: float = 60.0  # N·s/m
     max_contact_force: float = 40.0  # N, the robot's own limit on pushing into anything
+    model_margin: float = 0.002  # m: a contact enters the contact model this far before touching
     ft_noise_force: float = 0.05  # N, standard deviation per axis
     ft_noise_torque: float = 0.005  # N·m
     seed: int = 0
@@ -138,6 +142,9 @@ class SimulatedRobot(RobotDriver):
             if len(self.contact.geom.collisionPairs) == 0:
                 self.contact = None
         self._below_sensor = self._subtree(self.tool_joint)
+        self._model_side = self._model_sides()
+        self._near: list = []  # the last sub-step's contacts within model_margin
+        self._model: tuple = ()  # the contact model of the last tick (robot world frame)
         self.wrench = np.zeros(6)  # measured (noisy) at the tool
         self.true_wrench = np.zeros(6)  # the same without noise
         self.contact_force = 0.0  # N, largest magnitude of the contact forces of the last tick
@@ -146,6 +153,20 @@ class SimulatedRobot(RobotDriver):
         from cinegen.haptics.contact import world_geometry
 
         return world_geometry(self.robot, obstacles)
+
+    def _model_sides(self) -> dict[int, str]:
+        """pair -> the side ("a"/"b") that is a sensed link when the other is an obstacle."""
+        out = {}
+        if self.contact is None:
+            return out
+        objs = self.contact.geom.geometryObjects
+        for k, cp in enumerate(self.contact.geom.collisionPairs):
+            ja, jb = objs[cp.first].parentJoint, objs[cp.second].parentJoint
+            if jb == 0 and ja in self._below_sensor:
+                out[k] = "a"
+            elif ja == 0 and jb in self._below_sensor:
+                out[k] = "b"
+        return out
 
     def _subtree(self, joint: int) -> set[int]:
         m = self.model
@@ -178,7 +199,12 @@ class SimulatedRobot(RobotDriver):
     def state(self) -> RobotState:
         with self._lock:
             return RobotState(t=self.t, command_seq=self.command_seq, q=self.q.copy(), tool=self.tool_pose(),
-                              status=self.status, reason=self.reason, dq=self.dq.copy(), wrench=self.wrench.copy())
+                              status=self.status, reason=self.reason, dq=self.dq.copy(), wrench=self.wrench.copy(),
+                              contact_model=self._model)
+
+    def contact_model(self) -> tuple:
+        with self._lock:
+            return self._model
 
     def effort_now(self) -> np.ndarray:
         return self.tau.copy()
@@ -219,6 +245,16 @@ class SimulatedRobot(RobotDriver):
                 self._integrate(h)
             noise = np.r_[self._rng.normal(0.0, s.ft_noise_force, 3), self._rng.normal(0.0, s.ft_noise_torque, 3)]
             self.wrench = self.true_wrench + noise
+            self._model = self._estimate_model()
+
+    def _estimate_model(self) -> tuple:
+        from cinegen.teleop.net.contact_estimate import contact_planes
+
+        if not self._near:
+            return ()
+        s = self.settings
+        return contact_planes(self._near, self._model_side.get, self.tool_pose()[:3], s.contact_stiffness,
+                              s.contact_damping, margin=s.model_margin)
 
     def _integrate(self, h: float) -> None:
         s, m, d = self.settings, self.model, self.data
@@ -241,7 +277,9 @@ class SimulatedRobot(RobotDriver):
         if self.contact is None:
             return tau
         pc = self.contact
-        contacts = [c for c in pc.distances(self.q, cutoff=0.0) if c.distance < 0.0]
+        near = pc.distances(self.q, cutoff=s.model_margin)
+        self._near = [c for c in near if c.distance < s.model_margin and c.pair in self._model_side]
+        contacts = [c for c in near if c.distance < 0.0]
         if not contacts:
             return tau
         pin.forwardKinematics(m, pc.data, self.q, self.dq)

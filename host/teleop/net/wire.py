@@ -11,6 +11,11 @@ is that table as code.
     cinegen/v1/<robot>/state/tool      geometry_msgs/msg/PoseStamped   robot -> operator
     cinegen/v1/<robot>/state/wrench    geometry_msgs/msg/WrenchStamped robot -> operator
     cinegen/v1/<robot>/state/status    diagnostic_msgs/msg/DiagnosticStatus robot -> operator
+    cinegen/v1/<robot>/state/contact_model  cinegen_msgs/msg/ContactModel  robot -> operator
+
+No standard message carries a contact primitive with its stiffness: cinegen_msgs (our
+own, in ROS 2 .msg syntax in cinegen_msgs/msg/ next to this module) is registered with
+rosbags' type store from those files.
 
 ROS 2 headers have no sequence number, so ours rides in `header.frame_id` after the frame
 name: "world;seq=17" on a command, "world;ack=17" on a state message (the last command the
@@ -25,11 +30,12 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from cinegen.errors import CinegenError
-from cinegen.teleop.robot_side import RobotCommand, RobotState, RobotStatus
+from cinegen.teleop.robot_side import ContactPrimitive, RobotCommand, RobotState, RobotStatus
 
 VERSION = "v1"
 PREFIX = f"cinegen/{VERSION}"
@@ -39,6 +45,10 @@ POSE = "geometry_msgs/msg/PoseStamped"
 JOINTS = "sensor_msgs/msg/JointState"
 WRENCH = "geometry_msgs/msg/WrenchStamped"
 STATUS = "diagnostic_msgs/msg/DiagnosticStatus"
+CONTACT_MODEL = "cinegen_msgs/msg/ContactModel"
+CONTACT_PRIMITIVE = "cinegen_msgs/msg/ContactPrimitive"
+MSG_DIR = Path(__file__).with_name("cinegen_msgs") / "msg"  # the .msg files a ROS 2 package takes as they are
+_KINDS = ("plane", "sphere")  # ContactPrimitive.kind: PLANE=0, SPHERE=1
 
 # status <-> diagnostic level (OK 0, WARN 1, ERROR 2, STALE 3)
 _LEVEL = {RobotStatus.TRACKING: 0, RobotStatus.LIMITED: 1, RobotStatus.HOLDING: 1, RobotStatus.FAULT: 2}
@@ -96,6 +106,10 @@ class Keys:
         return f"{self.base}/state/status"
 
     @property
+    def state_contact_model(self) -> str:
+        return f"{self.base}/state/contact_model"
+
+    @property
     def state_all(self) -> str:
         return f"{self.base}/state/**"
 
@@ -110,8 +124,20 @@ def typestore():
     if _store is None:
         from rosbags.typesys import Stores, get_typestore
 
-        _store = get_typestore(Stores.ROS2_JAZZY)
+        store = get_typestore(Stores.ROS2_JAZZY)
+        store.register(own_types())
+        _store = store
     return _store
+
+
+def own_types() -> dict:
+    """cinegen_msgs' types, parsed from the .msg files in MSG_DIR (rosbags' parser)."""
+    from rosbags.typesys import get_types_from_msg
+
+    types = {}
+    for name in ("ContactPrimitive", "ContactModel"):
+        types.update(get_types_from_msg((MSG_DIR / f"{name}.msg").read_text(), f"cinegen_msgs/msg/{name}"))
+    return types
 
 
 def _msg(name: str):
@@ -332,3 +358,67 @@ def state_from_parts(joints: bytes, tool: bytes | None, wrench: bytes | None, st
         rep = decode_status(status)
         st, reason = rep.status, rep.reason
     return RobotState(t=t, command_seq=ack, q=q, tool=pose, status=st, reason=reason, dq=dq, wrench=w)
+
+
+# --- the contact model ------------------------------------------------------------------------
+def _finite3(v, what: str) -> np.ndarray:
+    a = np.asarray(v, dtype=float).reshape(-1)
+    if a.size != 3 or not np.all(np.isfinite(a)):
+        raise WireError(f"contact primitive: {what} must be three finite numbers, got {v!r}")
+    return a
+
+
+def check_primitive(p: ContactPrimitive) -> ContactPrimitive:
+    """A primitive as the wire carries it (plane normal made unit), or a WireError saying
+    which value is wrong."""
+    if p.kind not in _KINDS:
+        raise WireError(f"contact primitive: kind {p.kind!r} is not one of {_KINDS}")
+    point = _finite3(p.point, "point")
+    law = (float(p.radius), float(p.stiffness), float(p.damping), float(p.friction))
+    if not all(math.isfinite(x) and x >= 0.0 for x in law):
+        raise WireError(f"contact primitive: radius, stiffness, damping, friction must be finite and >= 0, got {law}")
+    normal = None
+    if p.kind == "plane":
+        n = _finite3(p.normal if p.normal is not None else (0.0, 0.0, 0.0), "normal")
+        length = float(np.linalg.norm(n))
+        if not length > 1e-9:
+            raise WireError("contact primitive: a plane needs a non-zero normal (out of the obstacle)")
+        normal = n / length
+    elif not law[0] > 0.0:
+        raise WireError("contact primitive: a sphere needs a radius > 0")
+    return ContactPrimitive(p.kind, point, normal, radius=law[0], stiffness=law[1], damping=law[2], friction=law[3])
+
+
+def encode_contact_model(t: float, ack: int, primitives=()) -> bytes:
+    """The robot's contact model at `t` (its clock), robot world frame; () is "no contact"."""
+    point, vec = _msg("geometry_msgs/msg/Point"), _msg("geometry_msgs/msg/Vector3")
+    prim = _msg(CONTACT_PRIMITIVE)
+    out = []
+    for p in primitives:
+        p = check_primitive(p)
+        n = p.normal if p.normal is not None else np.zeros(3)
+        out.append(prim(kind=_KINDS.index(p.kind), point=point(x=float(p.point[0]), y=float(p.point[1]), z=float(p.point[2])),
+                        normal=vec(x=float(n[0]), y=float(n[1]), z=float(n[2])), radius=p.radius,
+                        stiffness=p.stiffness, damping=p.damping, friction=p.friction))
+    tag = f"{WORLD_FRAME};ack={ack & 0xFFFFFFFF}"
+    return _serialize(_msg(CONTACT_MODEL)(header=_header(t, tag), primitives=out), CONTACT_MODEL)
+
+
+def decode_contact_model(data: bytes) -> tuple[float, int, tuple[ContactPrimitive, ...]]:
+    """(t, ack, primitives) of a state/contact_model message; a WireError for anything
+    that is not a valid model (bad CDR, a tag that is not a state's, an unknown kind, a
+    non-finite or negative value, a zero plane normal)."""
+    msg = _deserialize(data, CONTACT_MODEL)
+    tag = _tag(msg.header)
+    if tag.key != "ack":
+        raise WireError(f"a state carries ';ack=N' in header.frame_id, got {msg.header.frame_id!r}")
+    prims = []
+    for m in msg.primitives:
+        if m.kind >= len(_KINDS):
+            raise WireError(f"contact primitive: kind {m.kind} is not PLANE (0) or SPHERE (1)")
+        kind = _KINDS[m.kind]
+        n = m.normal
+        prims.append(check_primitive(ContactPrimitive(
+            kind, np.array([m.point.x, m.point.y, m.point.z]), np.array([n.x, n.y, n.z]) if kind == "plane" else None,
+            radius=m.radius, stiffness=m.stiffness, damping=m.damping, friction=m.friction)))
+    return seconds(msg.header.stamp), tag.n, tuple(prims)
