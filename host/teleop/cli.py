@@ -27,6 +27,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="per-robot settings file (.toml or .json): [mapping] and [teleop] tables "
                              "(default: ROBOT.teleop.toml beside the RAFF file, if present)")
     parser.add_argument("--no-passivity", action="store_true", help="disable the passivity controller (for experiments)")
+    parser.add_argument("--device-contact", action="store_true",
+                        help="the device renders the contact model itself (settings: device_contact = true; protocol 3 "
+                             "firmware): the proxy's planes in process, the robot's own model with --robot-endpoint "
+                             "(model-mediated teleoperation, docs/teleop-network.md)")
     parser.add_argument("--duration", type=float,
                         help="stop after this many seconds of the device's clock (of the wall clock while it sends no state)")
     parser.add_argument("--record", help="write the task (cinegen-task/2: joints, velocities, target, force) "
@@ -105,6 +109,8 @@ def run(args) -> int:
         settings.link = args.link
     if args.no_passivity:
         settings.passivity = False
+    if args.device_contact:
+        settings.device_contact = True
     recorder = bag = None
     if args.record and args.record.endswith(".mcap"):  # a ROS 2 bag of the wire: remote robots only
         if not args.robot_endpoint:
