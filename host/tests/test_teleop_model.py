@@ -290,3 +290,21 @@ def test_model_mediated_contact_over_loopback_is_rendered_by_the_device_and_goes
         remote.close()
         server.stop()
         zs.close()
+
+
+def test_the_model_is_recorded_in_the_bag_with_its_type_and_read_back(tmp_path):
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+
+    from cinegen.teleop.net.bag import BagRecorder
+
+    bag = BagRecorder(tmp_path / "run.mcap", "ball")
+    bag.tap("cinegen/v1/ball/state/contact_model", wire.encode_contact_model(1.0, 3, (PLANE,)), 1.0)
+    bag.tap("cinegen/v1/ball/state/contact_model", wire.encode_contact_model(1.004, 3, ()), 1.004)
+    bag.close()
+    with AnyReader([Path(tmp_path / "run")], default_typestore=wire.typestore()) as reader:
+        got = [(c.topic, c.msgtype, reader.deserialize(raw, c.msgtype)) for c, _t, raw in reader.messages()]
+    assert [(topic, t) for topic, t, _m in got] == [("/cinegen/v1/ball/state/contact_model", wire.CONTACT_MODEL)] * 2
+    first, second = got[0][2], got[1][2]
+    assert first.primitives[0].stiffness == 1e4 and first.primitives[0].normal.x == -1.0 and second.primitives == []
