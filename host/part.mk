@@ -26,6 +26,9 @@ BENCH_TARGETS += bench-teleop-net
 # Command round trip and jitter, operator -> robot endpoint -> operator: in-process
 # robot, raw UDP and Zenoh echoes of the same payload, the `cinegen robot` endpoint;
 # loopback, and two network namespaces on a veth pair (root) with and without a delaying
-# relay. The table goes into docs/teleop-network.md.
-bench-teleop-net: venv
+# relay; and the contact rows (a 10 N/mm obstacle at 0 / 50 / 200 ms round trip, 1 % loss,
+# model-mediated against wrench feedback, on the simulated device: hence native). The
+# tables go into docs/teleop-network.md.
+bench-teleop-net: venv native
 	$(PY) -m cinegen.teleop.net.bench --doc docs/teleop-network.md
+	$(PY) -m cinegen.teleop.net.bench_contact --doc docs/teleop-network.md

@@ -31,6 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the device renders the contact model itself (settings: device_contact = true; protocol 3 "
                              "firmware): the proxy's planes in process, the robot's own model with --robot-endpoint "
                              "(model-mediated teleoperation, docs/teleop-network.md)")
+    parser.add_argument("--model-mediated", action="store_true",
+                        help="with --robot-endpoint: model-mediated teleoperation, the hand feels the robot's contact "
+                             "model rendered by the device and no delayed coupling to the robot's measured tool "
+                             "(settings: device_contact = true, model_mediated = true)")
     parser.add_argument("--duration", type=float,
                         help="stop after this many seconds of the device's clock (of the wall clock while it sends no state)")
     parser.add_argument("--record", help="write the task (cinegen-task/2: joints, velocities, target, force) "
@@ -109,8 +113,10 @@ def run(args) -> int:
         settings.link = args.link
     if args.no_passivity:
         settings.passivity = False
-    if args.device_contact:
+    if args.device_contact or args.model_mediated:
         settings.device_contact = True
+    if args.model_mediated:
+        settings.model_mediated = True
     recorder = bag = None
     if args.record and args.record.endswith(".mcap"):  # a ROS 2 bag of the wire: remote robots only
         if not args.robot_endpoint:

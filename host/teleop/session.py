@@ -216,7 +216,7 @@ class TeleopSession:
                                     mapping.workspace_penetration(hand.render_position), clutched, mapping, hand.dt)
         primitives = self.contact_model.primitives(state, mapping, clutched)  # 5
         rendered = s.device_contact and self.device is not None  # the device renders the primitives (#20)
-        w = total(without_rendered(terms, primitives, mapping) if rendered else terms)
+        w = total(without_rendered(terms, primitives, mapping, whole=s.model_mediated) if rendered else terms)
         cmd = self.output.command(w, hand, mapping, primitives)  # 6
         gain = self.robot_side.feedback_gain()  # < 1: a remote robot gone silent, what the hand feels fading out
         if gain != 1.0:

@@ -48,6 +48,11 @@ class TeleopSettings:
     # the device renders stage 5's primitives itself (protocol 3, #20); the reaction's
     # contact term then leaves the wrench, the host's passivity keeps the rest
     device_contact: bool = False
+    # with device_contact, model-mediated teleoperation (#19, a remote robot that sends its
+    # own contact model): the hand feels the device-rendered model alone, the coupling to
+    # the robot's measured tool (stage 4's contact term, through the delayed loop) is off
+    # in free motion too; the robot side's own limits keep it safe
+    model_mediated: bool = False
     # the tick's solver tracking step: "python" (cinegen.raff.solver, the reference) or
     # "compiled" (the same step in C++, cinegen.raff.solver.compiled, and the proxy's
     # constrained step in C++, ProxyContact.use_compiled; built by make native)
@@ -57,7 +62,7 @@ class TeleopSettings:
 _SCALAR_SETTINGS = ("link", "axes", "coupling_stiffness", "coupling_damping", "rot_stiffness", "torque_scale",
                     "max_force", "max_torque", "passivity", "predict_delay", "port_mass", "actuator_load",
                     "joint_limits", "contacts", "q_start", "auto_start", "max_joint_speed", "max_device_damping",
-                    "device_force_limit", "force_ramp", "device_contact")
+                    "device_force_limit", "force_ramp", "device_contact", "model_mediated")
 
 
 def load_settings(path) -> TeleopSettings:
@@ -109,7 +114,7 @@ def load_settings(path) -> TeleopSettings:
         if not isinstance(qs, list) or not qs or not all(
                 not isinstance(v, bool) and isinstance(v, (int, float)) and np.isfinite(v) for v in qs):
             raise TeleopError(f"{path}: [teleop] q_start must be a list of finite numbers (deg / mm), got {qs!r}")
-    for key in ("passivity", "predict_delay", "actuator_load", "joint_limits", "contacts", "auto_start", "device_contact"):
+    for key in ("passivity", "predict_delay", "actuator_load", "joint_limits", "contacts", "auto_start", "device_contact", "model_mediated"):
         if not isinstance(getattr(settings, key), bool):
             raise TeleopError(f"{path}: [teleop] {key} must be true or false, got {getattr(settings, key)!r}")
     if settings.link is not None and (isinstance(settings.link, bool) or not isinstance(settings.link, int)):

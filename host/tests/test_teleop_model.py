@@ -80,7 +80,7 @@ def test_the_model_begins_a_margin_before_touching_and_is_empty_in_free_space():
     assert len(near.contact_model) == 1 and not np.any(sim.true_wrench)
     plane = near.contact_model[0]
     assert float(plane.normal @ (plane.point - near.tool[:3])) == pytest.approx(-0.001, abs=1e-5)  # outside by 1 mm
-    far = settle(sim, np.r_[face - robot.radius - 0.004, 0, 0, 0, 0, 0, 1.0], seq0=5000)  # past the 2 mm margin
+    far = settle(sim, np.r_[face - robot.radius - 0.012, 0, 0, 0, 0, 0, 1.0], seq0=5000)  # past the 10 mm margin
     assert far.contact_model == ()
 
 
@@ -210,7 +210,7 @@ def test_model_mediated_contact_over_loopback_is_rendered_by_the_device_and_goes
     device renders the robot's plane: its normal, its place mapped to device coordinates
     (closed form: start + 5 mm / scale), its stiffness x the mapping's impedance scale, and
     the plant's hand carries k x the platform's true depth (ground truth). Then the robot
-    side stops sending the model: within its validity (0.1 s) plus a few ticks of device
+    side stops sending the model: within its validity (0.25 s) plus a few ticks of device
     time the device's model is empty and its contact force is gone."""
     import zenoh
 
@@ -277,12 +277,13 @@ def test_model_mediated_contact_over_loopback_is_rendered_by_the_device_and_goes
         # the host drops it at MODEL_VALIDITY after the last one arrived (+ a tick and a state period);
         # a host that stalled would see the device fade it sooner (validity 45 ms + 20 ms fade)
         assert t_gone - t_stop <= MODEL_VALIDITY + 0.05
-        _wait_device(link, 0.1)
+        _wait_device(link, 0.3)  # the hand settles against the coupling spring alone
         truth, snap = link.device.truth(), session.snapshot()
         pushed = -(truth.hand_force - free)
         assert snap.primitives == () and remote.state().wrench is not None and remote.state().wrench[0] < -0.5
-        # what the hand carries is the host's command alone: no contact force on the device
-        assert pushed == pytest.approx(snap.device_force, abs=0.15)
+        # what the hand carries across the face is the host's command alone: no contact force
+        # on the device (the other axes carry the gravity residual of another place than `free`'s)
+        assert float(n @ pushed) == pytest.approx(float(n @ snap.device_force), abs=0.15)
         session.stop()
     finally:
         if dev is not None:
@@ -308,3 +309,31 @@ def test_the_model_is_recorded_in_the_bag_with_its_type_and_read_back(tmp_path):
     assert [(topic, t) for topic, t, _m in got] == [("/cinegen/v1/ball/state/contact_model", wire.CONTACT_MODEL)] * 2
     first, second = got[0][2], got[1][2]
     assert first.primitives[0].stiffness == 1e4 and first.primitives[0].normal.x == -1.0 and second.primitives == []
+
+
+def test_model_mediated_drops_the_delayed_coupling_in_free_motion_and_in_contact():
+    from cinegen.teleop.stages.contact_model import without_rendered
+
+    terms = {"contact": np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3]), "workspace": np.array([0.5, 0, 0, 0, 0, 0])}
+    # device_contact alone: without primitives the coupling stays whole; with a plane its normal part goes
+    assert without_rendered(terms, ())["contact"].tolist() == terms["contact"].tolist()
+    plane = ContactPrimitive("plane", np.zeros(3), np.array([1.0, 0.0, 0.0]), stiffness=1e4)
+    assert without_rendered(terms, (plane,))["contact"].tolist() == [0.0, 2.0, 3.0, 0.1, 0.2, 0.3]
+    # model-mediated: the contact term goes entirely, with or without a model; the others stay
+    for prims in ((), (plane,)):
+        out = without_rendered(terms, prims, whole=True)
+        assert not out["contact"].any() and out["workspace"].tolist() == terms["workspace"].tolist()
+    assert terms["contact"].tolist() == [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]  # the caller's terms untouched
+
+
+def test_model_mediated_is_a_setting_of_the_file_and_must_be_a_boolean(tmp_path):
+    from cinegen.teleop.settings import TeleopError, load_settings
+
+    good = tmp_path / "good.toml"
+    good.write_text("[teleop]\ndevice_contact = true\nmodel_mediated = true\n")
+    s = load_settings(good)
+    assert s.device_contact and s.model_mediated
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[teleop]\nmodel_mediated = 1\n")
+    with pytest.raises(TeleopError, match="model_mediated must be true or false"):
+        load_settings(bad)

@@ -31,7 +31,7 @@ import numpy as np
 
 from cinegen.teleop.robot_side import ContactPrimitive
 
-DEFAULT_MARGIN = 0.002  # m before touching
+DEFAULT_MARGIN = 0.01  # m before touching
 SLOTS = 4
 MERGE_ANGLE = math.radians(10.0)
 

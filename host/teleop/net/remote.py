@@ -34,7 +34,7 @@ import time
 import numpy as np
 
 from cinegen.teleop.net import wire
-from cinegen.teleop.net.fade import FeedbackFade
+from cinegen.teleop.net.fade import DEFAULT_SILENCE, FeedbackFade
 from cinegen.teleop.robot_side import SEQ_MOD, RobotCommand, RobotEndpoint, RobotState, RobotStatus
 
 log = logging.getLogger(__name__)
@@ -42,10 +42,12 @@ log = logging.getLogger(__name__)
 # samples of one key kept until the next pull: ~60 ms of the endpoint's 250 Hz state, a
 # loop that pulls at 1 kHz takes them long before; past it the oldest go (newest wins)
 RING_CAPACITY = 16
-# s on the operator's clock a received contact model stays valid: 25 of the endpoint's
-# 4 ms state periods (a few lost messages and tens of ms of jitter), well below the
-# feedback fade's 0.25 s silence: a model never outlives the robot's own silence rule
-MODEL_VALIDITY = 0.1
+# s on the operator's clock a received contact model stays valid: the feedback fade's
+# silence (0.25 s, past a lost TCP segment's 200 ms retransmission, which holds back every
+# message behind it): a model goes when the robot is deemed silent, and not before (a
+# model that lapsed in a retransmission would let the hand into the obstacle, and the
+# next one would find it inside)
+MODEL_VALIDITY = DEFAULT_SILENCE
 
 
 def _session_id(session) -> str:

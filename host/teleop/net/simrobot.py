@@ -62,7 +62,7 @@ class SimSettings:
     contact_stiffness: float = 1.0e4  # N/m (10 N/mm)
     contact_damping: float = 60.0  # N·s/m
     max_contact_force: float = 40.0  # N, the robot's own limit on pushing into anything
-    model_margin: float = 0.002  # m: a contact enters the contact model this far before touching
+    model_margin: float = 0.01  # m: a contact enters the contact model this far before touching
     ft_noise_force: float = 0.05  # N, standard deviation per axis
     ft_noise_torque: float = 0.005  # N·m
     seed: int = 0

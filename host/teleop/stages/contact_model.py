@@ -68,13 +68,18 @@ def plane_force(p: ContactPrimitive, position: np.ndarray, velocity: np.ndarray 
     return max(0.0, p.stiffness * depth + p.damping * rate) * n
 
 
-def without_rendered(terms: dict, primitives=(), mapping=None) -> dict:
+def without_rendered(terms: dict, primitives=(), mapping=None, whole: bool = False) -> dict:
     """The reaction terms left for the wrench when the device renders `primitives`
     (device frame): the contact term loses its force along the planes' normals (the
     device renders that part from its own position; sent twice it would double the
     wall's stiffness), its tangential force and its torque stay. A sphere's direction
     depends on where the hand is: with one in the model the whole contact force goes.
-    No primitive (free motion, clutched): the terms unchanged."""
+    No primitive (free motion, clutched): the terms unchanged. whole (model-mediated
+    teleoperation): the contact term goes entirely, with or without primitives."""
+    if whole and REPLACES in terms:
+        out = dict(terms)
+        out[REPLACES] = np.zeros(6)
+        return out
     if not primitives or REPLACES not in terms:
         return dict(terms)
     out = dict(terms)
