@@ -22,3 +22,18 @@ def test_the_viewer_goal_is_met_at_exactly_99_5_percent_and_not_one_tick_below()
     assert "(+3 skipped)" in lines[3] and lines[3].endswith("| no |")  # all on time, but ticks were dropped
     assert "| 250 |" in lines[1] and text.startswith("\n") and text.endswith("\n")
     assert VIEWERS_BEGIN not in text and VIEWERS_END not in text
+
+
+def test_the_contact_rows_goals_at_their_exact_values():
+    import numpy as np
+
+    from cinegen.teleop.net.bench_contact import ENERGY_GOAL, PP_GOAL, render
+
+    def row(pp, e, faults=()):
+        return {"mode": "model", "rtt": 0.05, "pp": pp, "energy_min": e, "push": 1.0, "state": "forces_enabled",
+                "faults": list(faults)}
+
+    rows = [row(np.nextafter(PP_GOAL, 0.0), ENERGY_GOAL), row(PP_GOAL, 0.0), row(0.0, np.nextafter(ENERGY_GOAL, -1.0)),
+            row(0.0, 0.0, ["overforce"])]
+    met = [line.rstrip(" |").rsplit("| ", 1)[-1] for line in render(rows, "m").splitlines() if line.startswith("| 50 ms")]
+    assert met == ["yes", "no", "no", "no"]

@@ -187,11 +187,13 @@ def render(rows: list[dict], meta: str) -> str:
            f"A 10 N/mm obstacle (the ball robot's face), the hand {APPROACH * 1e3:.0f} mm toward it in {RAMP:g} s, "
            f"then holding; {LOSS * 100:g} % of the relayed stream's chunks held back 200 ms (TCP's retransmission). "
            f"Peak-to-peak along the face's normal over the last {TAIL:g} s (goal < {PP_GOAL * 1e3:g} mm); "
-           f"operator-side energy: the hand's work on the platform, its minimum over the run (goal ≥ "
-           f"{ENERGY_GOAL * 1e3:g} mJ). Ground truth of the simulated device.", "",
+           f"operator-side energy: the hand's work on the platform along the normal, its minimum over the run "
+           f"(negative: energy the device gave the hand; goal ≥ {ENERGY_GOAL * 1e3:g} mJ). Peak-to-peak is all "
+           "the motion in that window (a slow creep into a soft rendering counts). Ground truth of the "
+           "simulated device.", "",
            "| round trip | rendering | peak-to-peak (mm) | energy min (mJ) | hand's push in the hold (N) | device at the end | goal met |",
            "| ---: | --- | ---: | ---: | ---: | --- | --- |"]
-    names = {"wrench": "wrench feedback (baseline)", "model": "model-mediated (device renders the robot's model)"}
+    names = {"wrench": "wrench feedback (baseline)", "model": "model-mediated (`--model-mediated`)"}
     for r in rows:
         met = "yes" if r["pp"] < PP_GOAL and r["energy_min"] >= ENERGY_GOAL and not r["faults"] else "no"
         end = r["state"] + (f" ({', '.join(r['faults'])})" if r["faults"] else "")
