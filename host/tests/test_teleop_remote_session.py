@@ -277,12 +277,17 @@ def test_cinegen_teleop_records_the_wire_as_a_rosbag2_that_rosbags_reads_back(tm
             msgs.setdefault(conn.topic, []).append((t_ns, reader.deserialize(raw, conn.msgtype)))
     base = "/cinegen/v1/puma"
     assert types == {f"{base}/cmd/pose": wire.POSE, f"{base}/state/joints": wire.JOINTS, f"{base}/state/tool": wire.POSE,
-                     f"{base}/state/wrench": wire.WRENCH, f"{base}/state/status": wire.STATUS}
+                     f"{base}/state/wrench": wire.WRENCH, f"{base}/state/status": wire.STATUS,
+                     f"{base}/state/contact_model": wire.CONTACT_MODEL}
     seqs = [int(m.header.frame_id.split("seq=")[1].split(";")[0]) for _, m in msgs[f"{base}/cmd/pose"]]
     assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))  # every command, in order
     assert applied <= len(seqs) and applied > 0
     acks = {int(m.header.frame_id.split("ack=")[1]) for _, m in msgs[f"{base}/state/joints"]}
     assert acks - {0} <= set(seqs)
+    # the contact model is published with every state (empty while nothing is near), with
+    # the state's acks
+    model_acks = {int(m.header.frame_id.split("ack=")[1]) for _, m in msgs[f"{base}/state/contact_model"]}
+    assert model_acks - {0} <= set(seqs) and len(msgs[f"{base}/state/contact_model"]) >= 0.9 * len(msgs[f"{base}/state/joints"])
     tools = {wire.seconds(m.header.stamp): m.pose for _, m in msgs[f"{base}/state/tool"]}
     checked = 0
     for _, m in msgs[f"{base}/state/joints"]:
