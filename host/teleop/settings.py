@@ -117,6 +117,8 @@ def load_settings(path) -> TeleopSettings:
     for key in ("passivity", "predict_delay", "actuator_load", "joint_limits", "contacts", "auto_start", "device_contact", "model_mediated"):
         if not isinstance(getattr(settings, key), bool):
             raise TeleopError(f"{path}: [teleop] {key} must be true or false, got {getattr(settings, key)!r}")
+    if settings.model_mediated and not settings.device_contact:
+        raise TeleopError(f"{path}: [teleop] model_mediated needs device_contact = true (the device renders the model)")
     if settings.link is not None and (isinstance(settings.link, bool) or not isinstance(settings.link, int)):
         raise TeleopError(f"{path}: [teleop] link must be an integer, got {settings.link!r}")
     if settings.axes is not None and not isinstance(settings.axes, str):

@@ -337,3 +337,7 @@ def test_model_mediated_is_a_setting_of_the_file_and_must_be_a_boolean(tmp_path)
     bad.write_text("[teleop]\nmodel_mediated = 1\n")
     with pytest.raises(TeleopError, match="model_mediated must be true or false"):
         load_settings(bad)
+    alone = tmp_path / "alone.toml"
+    alone.write_text("[teleop]\nmodel_mediated = true\n")
+    with pytest.raises(TeleopError, match="model_mediated needs device_contact = true"):
+        load_settings(alone)
