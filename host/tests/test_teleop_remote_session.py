@@ -385,3 +385,39 @@ def test_a_bad_operator_id_is_refused_when_the_remote_robot_is_made_not_in_the_l
 
     with pytest.raises(WireError, match="operator id 'al ice'"):
         RemoteRobot(FakeSession(), "puma", nq=6, operator="al ice")
+
+
+@pytest.mark.needs_sim
+def test_cinegen_teleop_model_mediated_drives_the_remote_robot_with_the_device_rendering(monkeypatch, capsys):
+    """`--model-mediated`: the session gets device_contact and model_mediated and the
+    remote robot, drives it (ticks), and the coupling term never reaches the wrench."""
+    from cinegen.cli import main
+    from cinegen.teleop.session import TeleopSession
+
+    made = []
+    init = TeleopSession.__init__
+
+    def spy(self, *a, **kw):
+        init(self, *a, **kw)
+        made.append(self)
+
+    monkeypatch.setattr(TeleopSession, "__init__", spy)
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    proc = _start_robot(endpoint)
+    try:
+        rc = main(["teleop", ROBOT_FILE, "--device", "sim:?transport=serial&hand=circle&clock=realtime",
+                   "--robot-endpoint", endpoint, "--robot-wait", "60", "--duration", "1.5", "--model-mediated"])
+        out = capsys.readouterr().out
+    finally:
+        proc.terminate()
+        proc.communicate(timeout=30)
+    assert rc == 0, out
+    (session,) = made
+    assert session.settings.device_contact and session.settings.model_mediated
+    assert type(session.robot_side).__name__ == "RemoteRobot"
+    snap = session.snapshot()
+    assert snap.ticks > 100
+    # the coupling to the measured tool is computed (stage 4) but leaves the wrench whole
+    assert np.linalg.norm(snap.terms["contact"][:3]) > 0.0
+    others = sum(v for k, v in snap.terms.items() if k != "contact")
+    assert snap.robot_wrench == pytest.approx(others if not np.isscalar(others) else np.zeros(6), abs=1e-12)
