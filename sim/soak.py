@@ -39,6 +39,11 @@ STALL_MAX_S = 900.0  # a client that never reads and still has nothing dropped a
 SIM_SPEED = 0.25
 STATE_ID, MODE_CMD_ID = 257, 65      # dev_state_fd, host_mode_cmd (node 1)
 UNKNOWN_ID = (50 << 5) | 1           # function 50: no CINEGEN message
+PARAM_REQ_ID, PARAM_RESP_ID = 609, 641  # host_param_req, dev_param_resp (node 1, channel 0)
+# The device's own counters read over the wire before and after the run (the same on the
+# simulator and on QEMU). serial_rx_frames first: each read round's later requests are
+# counted by the next round's first one (see wire_counts).
+COUNTERS = ("serial_rx_frames", "serial_rx_dropped", "rx_bad", "serial_tx_dropped", "tick_count")
 FORCES = 4
 
 
@@ -99,6 +104,50 @@ def bad_frame(kind: str, raw: bytes, rng: random.Random) -> bytes:
             return junk + b"\x00"
 
 
+def _counter_ids() -> dict[str, int]:
+    table = json.loads((ROOT / "firmware" / "core" / "cg_params.json").read_text())["counters"]
+    return {c["name"]: c["id"] for c in table}
+
+
+def read_counters(url: str, timeout: float = 30.0) -> dict[str, int]:
+    """COUNTERS of the device on the serial line at `url` (socket://), asked one at a time
+    with host_param_req reads (docs/firmware.md, "Counters"): nothing else is sent, so the
+    round adds exactly len(COUNTERS) frames to the device's serial_rx_frames."""
+    ids = _counter_ids()
+    host, port = url[len("socket://"):].rsplit(":", 1)
+    out: dict[str, int] = {}
+    with socket.create_connection((host, int(port)), timeout=timeout) as sock:
+        sock.sendall(b"\x00")  # ends any half packet a previous host left in the device's deframer
+        rx = b""
+        for name in COUNTERS:
+            cid = ids[name]
+            sock.sendall(frame(PARAM_REQ_ID, bytes([0, 0]) + cid.to_bytes(2, "little") + bytes(4)))
+            deadline = time.monotonic() + timeout
+            while name not in out:
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"no answer to the read of counter {name} within {timeout:g} s")
+                data = sock.recv(65536)
+                if not data:
+                    raise RuntimeError("the device closed the line while its counters were read")
+                *packets, rx = (rx + data).split(b"\x00")
+                for p in packets:
+                    raw = valid_raw(p)
+                    if raw is None or (raw[0] | raw[1] << 8) != PARAM_RESP_ID or raw[2] != 8:
+                        continue
+                    pl = raw[3:-2]
+                    if int.from_bytes(pl[2:4], "little") == cid and pl[0] >> 4 == 0:  # status ok
+                        out[name] = int.from_bytes(pl[4:8], "little")
+    return out
+
+
+def wire_counts(before: dict[str, int], after: dict[str, int]) -> dict[str, int]:
+    """What the device counted between two read rounds, less the first round's own frames
+    after its serial_rx_frames read and the second round's first request."""
+    d = {k: (after[k] - before[k]) & 0xFFFFFFFF for k in COUNTERS}
+    d["serial_rx_frames"] -= len(COUNTERS)
+    return d
+
+
 @dataclass
 class StreamCheck:
     """dev_state_fd frames on one stream: how many, seq gaps, states seen, device ticks."""
@@ -115,8 +164,14 @@ class StreamCheck:
     _seq: int | None = None
     _state: int | None = None
     _rx: bytes = b""
+    _synced: bool = False  # a stream joined while it runs starts mid-frame: from its first delimiter on
 
     def feed(self, data: bytes) -> None:
+        if not self._synced:
+            at = data.find(b"\x00")
+            if at < 0:
+                return
+            data, self._synced = data[at + 1:], True
         *packets, self._rx = (self._rx + data).split(b"\x00")
         for p in packets:
             if not p:
@@ -343,6 +398,7 @@ def soak_sim(seconds: float, seed: int = 18, speed: float = SIM_SPEED) -> dict:
         ep = json.loads(line)
         truth = TruthClient(ep["truth"])
         st0, stats0 = truth.status(), truth.request(op="stats")
+        wire0 = read_counters(ep["serial_socket"])
         proxy = Proxy(ep["serial_pty"], seed=seed)
         visitors = Visitors(ep["serial_socket"], TruthClient(ep["truth"]))
         visitors.thread.start()
@@ -351,13 +407,15 @@ def soak_sim(seconds: float, seed: int = 18, speed: float = SIM_SPEED) -> dict:
         visitors.stop.set()
         visitors.thread.join(30)
         time.sleep(0.5)  # the last bytes through the pty reach the device
+        wire1 = read_counters(ep["serial_socket"])
         st1, stats1 = truth.status(), truth.request(op="stats")
     finally:
         sim.terminate()
         sim.wait(timeout=30)
     faults = st1["fault_names"] if "fault_names" in st1 else st1.get("faults")
-    return _result(f"sim x{speed:g}", seconds, code, out, proxy, visitors, device={
-        "rx_frames": st1["rx_frames"] - st0["rx_frames"],
+    return _result(f"sim x{speed:g}", seconds, code, out, proxy, visitors, wire_counts(wire0, wire1), device={
+        # the ground truth, a second account: it also saw both counter read rounds
+        "rx_frames": st1["rx_frames"] - st0["rx_frames"] - 2 * len(COUNTERS),
         "rx_dropped": st1["rx_dropped"] - st0["rx_dropped"],
         "tx_dropped": st1["tx_dropped"] - st0["tx_dropped"],
         "ticks": st1["tick_count"] - st0["tick_count"],
@@ -373,6 +431,7 @@ def soak_qemu(seconds: float, seed: int = 18) -> dict:
     from serve_qemu import served  # noqa: PLC0415  (hil_tests is not a package)
 
     with served(preexec_fn=_lower_priority) as board:
+        wire0 = read_counters(board["url"])  # (its one serial line is free until the proxy takes it)
         proxy = Proxy(board["url"], seed=seed)
         visitors = Visitors(board["url"])
         visitors.thread.start()
@@ -380,11 +439,12 @@ def soak_qemu(seconds: float, seed: int = 18) -> dict:
         proxy.done.wait(10)
         visitors.stop.set()
         visitors.thread.join(30)
-    return _result("qemu", seconds, code, out, proxy, visitors, device=None)
+        wire1 = read_counters(board["url"])
+    return _result("qemu", seconds, code, out, proxy, visitors, wire_counts(wire0, wire1), device=None)
 
 
-def _result(target, seconds, code, out, proxy, visitors, device) -> dict:
-    return {"target": target, "seconds": seconds, "client_exit": code, "client_out": out,
+def _result(target, seconds, code, out, proxy, visitors, wire, device) -> dict:
+    return {"target": target, "wire": wire, "seconds": seconds, "client_exit": code, "client_out": out,
             "sent_valid": proxy.valid, "max_gap_ms": round(proxy.max_gap * 1e3, 1),
             "max_gap_dev_ms": round(proxy.max_gap_dev * 1e-3, 1), "left_at": proxy.down.left_at, "client_bad": proxy.client_bad, "injected": dict(proxy.injected),
             "states": proxy.down.states, "state_gaps": proxy.down.gaps, "state_ticks": proxy.down.ticks,
@@ -414,6 +474,16 @@ def problems(r: dict) -> list[str]:
         bad.append(f"forces_enabled left {r['left_forces']} times (once expected: the release)")
     if r["device"] is not None and r["visitor_refused_seen"] != r["visitor_attempts"]:
         bad.append(f"{r['visitor_attempts']} second clients, {r['visitor_refused_seen']} refused clearly")
+    w, deframer = r["wire"], inj - r["injected"]["unknown_id"]
+    if w["serial_rx_frames"] != r["sent_valid"] + r["injected"]["unknown_id"]:
+        bad.append(f"device serial_rx_frames {w['serial_rx_frames']} != {r['sent_valid']} valid + "
+                   f"{r['injected']['unknown_id']} unknown_id")
+    if w["serial_rx_dropped"] != deframer:
+        bad.append(f"device serial_rx_dropped {w['serial_rx_dropped']} != {deframer} injected for the deframer")
+    if w["rx_bad"] != r["injected"]["unknown_id"]:
+        bad.append(f"device rx_bad {w['rx_bad']} != {r['injected']['unknown_id']} unknown_id injected")
+    if w["serial_tx_dropped"]:
+        bad.append(f"device serial_tx_dropped {w['serial_tx_dropped']}: its output buffer overflowed")
     d = r["device"]
     if d is not None:
         if d["rx_frames"] != r["sent_valid"] + r["injected"]["unknown_id"]:
@@ -457,9 +527,15 @@ def table(results: list[dict]) -> str:
         row(f"bad frames injected: {k}", lambda r, k=k: f"{r['injected'][k]}")
     row("bad frames, share of all sent", lambda r: "%.1f %%" % (100 * sum(r["injected"].values()) /
                                                                  max(1, r["sent_valid"] + sum(r["injected"].values()))))
-    dev = lambda key: (lambda r: "n/a (not on the wire)" if r["device"] is None else f"{r['device'][key]}")  # noqa: E731
-    row("device rx_frames (= valid + unknown_id)", dev("rx_frames"))
-    row("device rx_dropped (= all injected)", dev("rx_dropped"))
+    wire = lambda key: (lambda r: f"{r['wire'][key]}")  # noqa: E731
+    row("device counter serial_rx_frames (= valid + unknown_id)", wire("serial_rx_frames"))
+    row("device counter serial_rx_dropped (= bad_crc + bad_cobs + wrong_length + garbage)", wire("serial_rx_dropped"))
+    row("device counter rx_bad (= unknown_id)", wire("rx_bad"))
+    row("device counter serial_tx_dropped", wire("serial_tx_dropped"))
+    row("device counter tick_count (ticks in the run)", wire("tick_count"))
+    row("ground truth rx_frames / rx_dropped (the simulator's own account)",
+        lambda r: "n/a (no ground truth)" if r["device"] is None else
+        f"{r['device']['rx_frames']} / {r['device']['rx_dropped']}")
     row("heartbeat_timeout: latched / states showing it", lambda r: ("n/a" if r["device"] is None else
         ("YES" if r["device"]["heartbeat_timeout"] else "no")) + f" / {r['timeout_states']}")
     row("forces_enabled left before the release", lambda r: f"{r['left_forces'] - 1}")

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "cg_endpoint.h"
+#include "cg_counters.h"
 #include "cg_protocol.h"
 #include "cg_q16.h"
 #include "cinegen.h"
@@ -200,7 +201,15 @@ static void on_param(cg_device *d, uint8_t host, const uint8_t *data, uint8_t le
     bool per_id = q.op == CINEGEN_HOST_PARAM_REQ_OP_READ_CHOICE ||
                   q.op == CINEGEN_HOST_PARAM_REQ_OP_WRITE_CHOICE;
     bool busy = cg_state_drives(d->state);
-    if (per_id && e == NULL) {
+    uint32_t counter = 0u;
+    bool is_counter = per_id && e == NULL && cg_counter_read(d, q.param_id, &counter) == CG_PARAM_OK;
+    if (is_counter) {
+        /* read-only: read answers the value as u32, a write changes nothing */
+        status = q.op == CINEGEN_HOST_PARAM_REQ_OP_READ_CHOICE ? CINEGEN_DEV_PARAM_RESP_STATUS_OK_CHOICE
+                                                               : CINEGEN_DEV_PARAM_RESP_STATUS_READ_ONLY_CHOICE;
+        r.value_type = CG_PT_U32;
+        r.value_u32 = counter;
+    } else if (per_id && e == NULL) {
         status = CINEGEN_DEV_PARAM_RESP_STATUS_UNKNOWN_ID_CHOICE;
     } else if (q.op == CINEGEN_HOST_PARAM_REQ_OP_WRITE_CHOICE) {
         if (q.value_type != e->type) {

@@ -341,4 +341,21 @@ typedef struct cg_params {
     {601u, CG_PT_F32, (uint16_t)offsetof(cg_params, temp_warn), 30.0f, 200.0f, "temp_warn"}, \
     {602u, CG_PT_F32, (uint16_t)offsetof(cg_params, temp_max), 30.0f, 200.0f, "temp_max"}, \
 
+/* Read-only counters (cg_counters.csv): u32, read with host_param_req op read;
+ * a write answers read_only. The values are the device's own (cg_counters.c). */
+#define CG_CID_TICK_COUNT 1000u /* 1 kHz haptic ticks since power-on */
+#define CG_CID_SERIAL_RX_FRAMES 1001u /* frames the serial link delivered (COBS, length and CRC-16 right) */
+#define CG_CID_SERIAL_RX_DROPPED 1002u /* serial frames dropped by the deframer (CRC-16 wrong, COBS code past the end, length byte not the length) */
+#define CG_CID_SERIAL_TX_FRAMES 1003u /* frames queued on the serial link */
+#define CG_CID_SERIAL_TX_DROPPED 1004u /* frames the serial link could not queue (its 512-byte buffer full) */
+#define CG_CID_CAN_RX_FRAMES 1005u /* CAN frames received with an 11-bit id */
+#define CG_CID_CAN_RX_DROPPED 1006u /* CAN frames skipped (an extended id or a length no CINEGEN frame has) */
+#define CG_CID_CAN_TX_FRAMES 1007u /* frames queued on the CAN bus */
+#define CG_CID_CAN_TX_DROPPED 1008u /* frames the CAN controller could not queue */
+#define CG_CID_RX_BAD 1009u /* received frames of no host function of the protocol or of a wrong length or value (also latch the bad_command warning) */
+#define CG_CID_RX_IGNORED 1010u /* received frames to another node or (heartbeats apart) from a host of another protocol version */
+#define CG_CID_REFUSED_NOT_OWNER 1011u /* force and enable commands of a host channel that does not own the forces */
+#define CG_CID_FAULT_COUNT 1012u /* faults latched since power-on (stops at 65535) */
+#define CG_COUNTER_COUNT 13u
+
 #endif /* CG_PARAM_TABLE_H */

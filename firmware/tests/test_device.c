@@ -573,6 +573,56 @@ static void test_parameter_protocol_write_read_types_ranges_lock_and_persist(voi
     CHECK(R.param_status == CINEGEN_DEV_PARAM_RESP_STATUS_LOCKED_CHOICE);
 }
 
+static uint32_t read_counter(uint16_t id)
+{
+    rig_param(&R, 0u, id, CG_PT_F32, 0u); /* any value_type: a counter answers u32 */
+    CHECK(R.param_status == CINEGEN_DEV_PARAM_RESP_STATUS_OK_CHOICE);
+    CHECK(R.param.value_type == CG_PT_U32);
+    CHECK(R.param.param_id == id);
+    return R.param.value_u32;
+}
+
+/* The read-only counters over the protocol, against the frames this test sent (each
+ * counter read is itself one received frame) and the host port's own status. */
+static void test_counters_read_over_the_protocol_count_what_arrived_and_refuse_writes(void)
+{
+    rig_new(&R);
+    R.heartbeat = false;
+    uint32_t rx0 = read_counter(CG_CID_CAN_RX_FRAMES);
+    uint32_t bad0 = read_counter(CG_CID_RX_BAD);
+    uint32_t ign0 = read_counter(CG_CID_RX_IGNORED);
+    uint32_t ticks0 = read_counter(CG_CID_TICK_COUNT);
+    uint8_t junk[3] = {1, 2, 3};
+    for (int k = 0; k < 5; k++) {
+        rig_send(&R, CG_FUNC_HOST_MODE_CMD, junk, 3u); /* wrong length: rx_bad */
+    }
+    for (int k = 0; k < 7; k++) {
+        (void)cg_host_can_rx(R.dev, cg_id_make(CG_FUNC_HOST_MODE_CMD, 0u, 7u), junk, 3u, false); /* node 7 */
+    }
+    rig_run_ms(&R, 20);
+    /* counted when it arrives, before its answer: the read is in its own count */
+    CHECK(read_counter(CG_CID_CAN_RX_FRAMES) - rx0 == 3u + 5u + 7u + 1u);
+    CHECK(read_counter(CG_CID_RX_BAD) - bad0 == 5u);
+    CHECK(read_counter(CG_CID_RX_IGNORED) - ign0 == 7u);
+    /* reads 2..7 after ticks0 each ran 1 ms, and 20 ms between */
+    CHECK(read_counter(CG_CID_TICK_COUNT) - ticks0 == 20u + 4u);
+    CHECK(read_counter(CG_CID_SERIAL_RX_FRAMES) == 0u); /* nothing came by serial */
+    cg_host_status st = rig_status(&R); /* the port's sum over both links */
+    CHECK(read_counter(CG_CID_CAN_RX_FRAMES) == st.rx_frames + 1u);
+    CHECK(st.refused_not_owner == read_counter(CG_CID_REFUSED_NOT_OWNER));
+    /* every counter id answers, the one after the last does not */
+    for (uint16_t id = CG_CID_TICK_COUNT; id < CG_CID_TICK_COUNT + CG_COUNTER_COUNT; id++) {
+        (void)read_counter(id);
+    }
+    rig_param(&R, 0u, (uint16_t)(CG_CID_TICK_COUNT + CG_COUNTER_COUNT), CG_PT_U32, 0u);
+    CHECK(R.param_status == CINEGEN_DEV_PARAM_RESP_STATUS_UNKNOWN_ID_CHOICE);
+    /* a write is refused and changes nothing */
+    uint32_t bad = read_counter(CG_CID_RX_BAD);
+    rig_param(&R, 1u, CG_CID_RX_BAD, CG_PT_U32, 0u);
+    CHECK(R.param_status == CINEGEN_DEV_PARAM_RESP_STATUS_READ_ONLY_CHOICE);
+    CHECK(read_counter(CG_CID_RX_BAD) == bad);
+}
+
 static void test_malformed_and_foreign_frames_are_dropped_and_counted(void)
 {
     rig_new(&R);
@@ -773,6 +823,7 @@ int main(void)
     RUN(test_fault_in_ready_and_in_calibrating);
     RUN(test_parameter_protocol_write_read_types_ranges_lock_and_persist);
     RUN(test_malformed_and_foreign_frames_are_dropped_and_counted);
+    RUN(test_counters_read_over_the_protocol_count_what_arrived_and_refuse_writes);
     RUN(test_host_frames_are_dropped_exactly_when_cg_msg_validate_rejects_them);
     RUN(test_host_of_another_protocol_version_is_answered_and_ignored);
     RUN(test_classic_can_stream_follows_the_dbc_cycle_times);

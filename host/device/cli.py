@@ -1,9 +1,10 @@
-"""`cinegen device find | info | clear`: where devices are, what one is, and its faults
-acknowledged.
+"""`cinegen device find | info | clear | counters`: where devices are, what one is, its
+faults acknowledged, and what its links delivered.
 
     cinegen device find                       # running simulators, USB serial ports, CAN channels
     cinegen device info --device URL          # node, protocol, state, calibration, parameter table
     cinegen device clear --device URL         # clear the latched faults whose cause is gone
+    cinegen device counters --device URL      # the device's own counters (frames, drops, refusals)
 
 `info` opens the device like every tool (heartbeats; forces off and idle on exit) and
 reads its identity from the application: no reset, no bootloader round trip.
@@ -26,6 +27,12 @@ def add_arguments(parser) -> None:
                                      "acknowledgement; forces stay off until a tool enables them)")
     c.add_argument("--device", help="device URL (default: the first one `find` lists)")
     c.add_argument("--node", type=int, default=1, help="device node id (default 1)")
+    n = sub.add_parser("counters", help="the device's read-only counters since power-on: frames each link "
+                                        "delivered and dropped, refused commands, ticks, faults")
+    n.add_argument("names", nargs="*", metavar="NAME", help="only these counters (default: all)")
+    n.add_argument("--device", help="device URL (default: the first one `find` lists)")
+    n.add_argument("--node", type=int, default=1, help="device node id (default 1)")
+    n.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def run(args) -> int:
@@ -43,6 +50,8 @@ def run(args) -> int:
 
     if args.action == "clear":
         return _clear(open_device(args.device, node_id=args.node))
+    if args.action == "counters":
+        return _counters(args)
     dev = open_device(args.device, node_id=args.node)
     try:
         ident = identify(dev)
@@ -53,6 +62,25 @@ def run(args) -> int:
     else:
         for k, v in ident.items():
             print(f"{k:22s} {v}")
+    return 0
+
+
+def _counters(args) -> int:
+    from cinegen.device.counters import COUNTERS, read_counters, select
+    from cinegen.device.open import open_device
+
+    wanted = select(args.names)  # a misspelt name: one line, before the device is opened
+    dev = open_device(args.device, node_id=args.node)
+    try:
+        values = read_counters(dev, [c.name for c in wanted])
+    finally:
+        dev.close()
+    if args.json:
+        print(json.dumps(values))
+        return 0
+    meaning = {c.name: c.description for c in COUNTERS}
+    for name, v in values.items():
+        print(f"{name:18s} {v:>10d}  {meaning[name]}")
     return 0
 
 

@@ -320,6 +320,39 @@ def test_device_clear_acknowledges_a_heartbeat_loss_and_names_a_fault_whose_caus
         tc.close()
 
 
+def test_device_counters_agree_with_the_simulators_truth_and_refuse_writes(sim, monkeypatch):
+    """The counters over the wire (`cinegen device counters`, Device.read_param) against the
+    simulator's own account of the same firmware, read just before and just after."""
+    from cinegen.device import Device, DeviceError
+    from cinegen.device.counters import COUNTERS, read_counters
+    from cinegen.sim.truth_server import TruthClient
+
+    monkeypatch.setenv("XDG_RUNTIME_DIR", sim["env"]["XDG_RUNTIME_DIR"])
+    tc = TruthClient(sim["truth"])
+    try:
+        before = tc.status()
+        r = cinegen(sim, "device", "counters", "--device", sim["url"], "--json")
+        after = tc.status()
+    finally:
+        tc.close()
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout)
+    assert list(got) == [c.name for c in COUNTERS]
+    assert before["tick_count"] <= got["tick_count"] <= after["tick_count"]
+    rx = got["serial_rx_frames"] + got["can_rx_frames"]
+    assert before["rx_frames"] < rx <= after["rx_frames"]  # the command's own frames among them
+    assert got["serial_rx_frames"] > 0 and got["serial_tx_frames"] > 0  # it came by the serial socket
+    r = cinegen(sim, "device", "counters", "rx_bad", "tick_count", "--device", sim["url"])
+    assert r.returncode == 0 and [ln.split()[0] for ln in r.stdout.splitlines()] == ["rx_bad", "tick_count"]
+    assert "no counter 'rx_badd'; counters: tick_count, " in one_clear_line(
+        cinegen(sim, "device", "counters", "rx_badd", "--device", sim["url"]))
+    with Device.open(sim["url"]) as dev:
+        bad = read_counters(dev, ["rx_bad"])["rx_bad"]
+        with pytest.raises(DeviceError, match="read_only"):
+            dev.write_param(1009, 0, "u32")  # rx_bad
+        assert read_counters(dev, ["rx_bad"])["rx_bad"] == bad
+
+
 # --- 4/5. bus logs ------------------------------------------------------------------------------
 def test_bus_log_without_record_writes_no_task_file_and_a_real_blf(sim):
     import can

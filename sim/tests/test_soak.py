@@ -33,9 +33,15 @@ def test_every_injected_kind_is_dropped_by_the_project_deframer_and_valid_frames
 @pytest.mark.slow
 def test_a_short_soak_on_the_simulator_adds_up_exactly(cosim):
     r = soak.soak_sim(20)
-    d, inj = r["device"], r["injected"]
+    d, w, inj = r["device"], r["wire"], r["injected"]
     assert r["client_exit"] == 0, r["client_out"]
     assert all(inj[k] > 0 for k in soak.KINDS), inj
+    # the device's counters read over the wire, kind by kind ...
+    assert w["serial_rx_frames"] == r["sent_valid"] + inj["unknown_id"]
+    assert w["serial_rx_dropped"] == sum(inj.values()) - inj["unknown_id"]
+    assert w["rx_bad"] == inj["unknown_id"] and w["serial_tx_dropped"] == 0
+    assert w["tick_count"] >= r["state_ticks"]  # the client saw states on part of the run
+    # ... and the simulator's ground truth, a second account
     assert d["rx_frames"] == r["sent_valid"] + inj["unknown_id"]
     assert d["rx_dropped"] == sum(inj.values())
     assert not d["heartbeat_timeout"]
