@@ -43,8 +43,10 @@ PARAM_REQ_ID, PARAM_RESP_ID = 609, 641  # host_param_req, dev_param_resp (node 1
 # The device's own counters read over the wire before and after the run (the same on the
 # simulator and on QEMU). serial_rx_frames first: each read round's later requests are
 # counted by the next round's first one (see wire_counts).
-COUNTERS = ("serial_rx_frames", "serial_rx_dropped", "rx_bad", "serial_tx_dropped", "tick_count")
+COUNTERS = ("serial_rx_frames", "serial_rx_dropped", "rx_bad", "serial_tx_dropped", "tick_count", "host_gap_max_us")
+GAUGES = ("host_gap_max_us",)  # a maximum since power-on, not a count: its value after the run
 FORCES = 4
+HEARTBEAT_TIMEOUT_MS = 50.0  # the firmware's default heartbeat_timeout
 
 
 def crc16(data: bytes) -> int:  # CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF), as docs/protocol.md
@@ -143,7 +145,7 @@ def read_counters(url: str, timeout: float = 30.0) -> dict[str, int]:
 def wire_counts(before: dict[str, int], after: dict[str, int]) -> dict[str, int]:
     """What the device counted between two read rounds, less the first round's own frames
     after its serial_rx_frames read and the second round's first request."""
-    d = {k: (after[k] - before[k]) & 0xFFFFFFFF for k in COUNTERS}
+    d = {k: after[k] if k in GAUGES else (after[k] - before[k]) & 0xFFFFFFFF for k in COUNTERS}
     d["serial_rx_frames"] -= len(COUNTERS)
     return d
 
@@ -505,6 +507,11 @@ def problems(r: dict) -> list[str]:
 def notes(r: dict) -> list[str]:
     """What the table must say besides pass/fail."""
     out = []
+    gap_dev, gap_sent = r["wire"]["host_gap_max_us"] / 1e3, r["max_gap_dev_ms"]
+    if gap_dev >= HEARTBEAT_TIMEOUT_MS > gap_sent:
+        out.append(f"the device heard the client fall silent for {gap_dev:.0f} ms of its clock, but the proxy "
+                   f"passed its frames at most {gap_sent:.0f} ms apart (device clock of the states): the link "
+                   "between them held the frames back")
     if r["device"] is None and r["visitor_silent"]:
         out.append(f"{r['visitor_silent']} of {r['visitor_attempts']} second clients connected and got no "
                    "byte, not refused: QEMU's socket chardev leaves them in the listen backlog")
@@ -521,7 +528,7 @@ def table(results: list[dict]) -> str:
     row("reference client", lambda r: "held 1 N, released" if r["client_exit"] == 0 else "FAILED")
     row("device time in the run (its states' clock)", lambda r: f"{r['state_ticks'] / 1000:.1f} s")
     row("client frames passed (valid)", lambda r: f"{r['sent_valid']}")
-    row("client's longest silence in forces: wall / device clock",
+    row("client's longest silence in forces at the proxy: wall / device clock (of its states)",
         lambda r: f"{r['max_gap_ms']} ms / {r['max_gap_dev_ms']} ms")
     for k in KINDS:
         row(f"bad frames injected: {k}", lambda r, k=k: f"{r['injected'][k]}")
@@ -533,6 +540,8 @@ def table(results: list[dict]) -> str:
     row("device counter rx_bad (= unknown_id)", wire("rx_bad"))
     row("device counter serial_tx_dropped", wire("serial_tx_dropped"))
     row("device counter tick_count (ticks in the run)", wire("tick_count"))
+    row("device counter host_gap_max_us: the client's longest silence in forces, device clock (timeout 50 ms)",
+        lambda r: f"{r['wire']['host_gap_max_us'] / 1e3:.1f} ms")
     row("ground truth rx_frames / rx_dropped (the simulator's own account)",
         lambda r: "n/a (no ground truth)" if r["device"] is None else
         f"{r['device']['rx_frames']} / {r['device']['rx_dropped']}")

@@ -20,6 +20,7 @@ int cg_counter_read(const cg_device *d, uint16_t id, uint32_t *value)
     case CG_CID_RX_IGNORED: v = d->rx_ignored; break;
     case CG_CID_REFUSED_NOT_OWNER: v = d->owner.refused; break;
     case CG_CID_FAULT_COUNT: v = d->fault_count; break;
+    case CG_CID_HOST_GAP_MAX_US: v = d->host_gap_max_us; break;
     default: return CG_PARAM_EUNKNOWN;
     }
     *value = v;

@@ -117,6 +117,8 @@ typedef struct cg_device {
     uint16_t cmd_seq;
     uint32_t heard_us[2];       /* last valid message per host channel */
     bool heard[2];
+    bool heard_in_forces[2];    /* ... and it came with the forces enabled */
+    uint32_t host_gap_max_us;   /* longest gap between two valid messages of a channel, the first with forces on */
     uint32_t session_us[2];     /* last heartbeat of our protocol version per host channel */
     bool session[2];
     bool version_bad[2];        /* that host speaks another protocol version: ignored */

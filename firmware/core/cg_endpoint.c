@@ -482,6 +482,15 @@ static void handle(cg_device *d, cg_transport *t, const cg_hal_frame *f)
         d->rx_ignored++; /* nothing but heartbeats from a host of another version */
         return;
     }
+    if (d->heard_in_forces[host]) {
+        /* the host's silence as the heartbeat timeout sees it, if it began with forces on
+         * (the gap that tripped the timeout ends after the forces went off) */
+        uint32_t gap = d->now_us - d->heard_us[host];
+        if (gap > d->host_gap_max_us) {
+            d->host_gap_max_us = gap;
+        }
+    }
+    d->heard_in_forces[host] = d->state == CG_STATE_FORCES_ENABLED;
     d->heard[host] = true;
     d->heard_us[host] = d->now_us;
     bool wrench = func == CG_FUNC_HOST_WRENCH_FORCE || func == CG_FUNC_HOST_WRENCH_TORQUE ||

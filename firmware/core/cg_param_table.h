@@ -356,6 +356,7 @@ typedef struct cg_params {
 #define CG_CID_RX_IGNORED 1010u /* received frames to another node or (heartbeats apart) from a host of another protocol version */
 #define CG_CID_REFUSED_NOT_OWNER 1011u /* force and enable commands of a host channel that does not own the forces */
 #define CG_CID_FAULT_COUNT 1012u /* faults latched since power-on (stops at 65535) */
-#define CG_COUNTER_COUNT 13u
+#define CG_CID_HOST_GAP_MAX_US 1013u /* longest time between two valid frames of one host channel, the first received with the forces enabled: the host's silence as the heartbeat timeout saw it (us of device time, the tick's resolution) */
+#define CG_COUNTER_COUNT 14u
 
 #endif /* CG_PARAM_TABLE_H */

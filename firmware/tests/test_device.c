@@ -623,6 +623,35 @@ static void test_counters_read_over_the_protocol_count_what_arrived_and_refuse_w
     CHECK(read_counter(CG_CID_RX_BAD) == bad);
 }
 
+/* host_gap_max_us: the longest host silence that began with the forces on, on the
+ * device's clock, against the gaps this test leaves between its own frames (each is
+ * handled at the tick after it was queued, so the gap is the difference of send times). */
+static void test_the_longest_host_gap_in_forces_is_the_one_the_test_left(void)
+{
+    enabled();
+    R.heartbeat = false;
+    rig_heartbeat(&R, CG_PROTOCOL_VERSION);
+    uint64_t t1 = R.t_us;
+    rig_run_ms(&R, 30);
+    rig_heartbeat(&R, CG_PROTOCOL_VERSION);
+    CHECK(R.t_us - t1 == 30000u);
+    rig_run_ms(&R, 1);
+    CHECK(rig_status(&R).state == CG_STATE_FORCES_ENABLED);
+    CHECK(read_counter(CG_CID_HOST_GAP_MAX_US) == 30000u);
+    /* a silence past the heartbeat timeout: the gap ends after the forces went off */
+    rig_heartbeat(&R, CG_PROTOCOL_VERSION);
+    t1 = R.t_us;
+    rig_run_ms(&R, 70);
+    CHECK(rig_status(&R).state == CG_STATE_FAULT);
+    rig_heartbeat(&R, CG_PROTOCOL_VERSION);
+    uint64_t gap = R.t_us - t1;
+    rig_run_ms(&R, 1);
+    CHECK(read_counter(CG_CID_HOST_GAP_MAX_US) == gap);
+    /* silences that begin with the forces off do not count */
+    rig_run_ms(&R, 200);
+    CHECK(read_counter(CG_CID_HOST_GAP_MAX_US) == gap);
+}
+
 static void test_malformed_and_foreign_frames_are_dropped_and_counted(void)
 {
     rig_new(&R);
@@ -824,6 +853,7 @@ int main(void)
     RUN(test_parameter_protocol_write_read_types_ranges_lock_and_persist);
     RUN(test_malformed_and_foreign_frames_are_dropped_and_counted);
     RUN(test_counters_read_over_the_protocol_count_what_arrived_and_refuse_writes);
+    RUN(test_the_longest_host_gap_in_forces_is_the_one_the_test_left);
     RUN(test_host_frames_are_dropped_exactly_when_cg_msg_validate_rejects_them);
     RUN(test_host_of_another_protocol_version_is_answered_and_ignored);
     RUN(test_classic_can_stream_follows_the_dbc_cycle_times);
