@@ -31,6 +31,12 @@ DOC = ROOT / "docs" / "sim.md"
 BEGIN, END = "<!-- soak:begin -->", "<!-- soak:end -->"
 KINDS = ("bad_crc", "bad_cobs", "wrong_length", "unknown_id", "garbage")
 BAD_RATE = 0.10
+# At most this many client frames in a row are replaced: the reference client holds its
+# force with one frame per 10 ms of device time, so the loss alone silences it for at most
+# (MAX_BAD_RUN + 1) x 10 ms, below the 50 ms heartbeat timeout. Drawn independently, a run
+# of five would come once per 10^5 frames (a 10-minute soak on the simulator sends ~2 x 10^4): the
+# timeout would then be the injected loss's, true, and prove nothing about the device.
+MAX_BAD_RUN = 2
 STALL_MAX_S = 900.0  # a client that never reads and still has nothing dropped after this: stuck
 # The simulator at a quarter of real time: the reference client (Python, cantools on every
 # state) must answer within the 50 ms heartbeat timeout on the device's clock, and on a
@@ -223,6 +229,8 @@ class Proxy:
     max_gap_dev: int = 0                # ... on the device's clock, as its states show (us)
     client_bad: int = 0                 # client packets that were not valid (must be 0)
     injected: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0))
+    bad_run: int = 0                    # client frames replaced in a row, now
+    longest_bad_run: int = 0
     down: StreamCheck = field(default_factory=StreamCheck)
 
     def __post_init__(self):
@@ -289,14 +297,18 @@ class Proxy:
             if self.down.state == FORCES:
                 self.max_gap_dev = max(self.max_gap_dev, (dev_now - self._last_dev) & 0xFFFFFFFF)
         self._last, self._last_dev = now, dev_now
-        if self.rng.random() >= BAD_RATE:
+        if self.bad_run >= MAX_BAD_RUN or self.rng.random() >= BAD_RATE:
             self.valid += 1
+            self.bad_run = 0
             return p + b"\x00"
+        self.bad_run += 1
+        self.longest_bad_run = max(self.longest_bad_run, self.bad_run)
         kind = self.rng.choice(KINDS)
         self.injected[kind] += 1
         bad = bad_frame(kind, raw, self.rng)
         if (raw[0] | raw[1] << 8) == MODE_CMD_ID:  # sent once (homing): let it through too
             self.valid += 1
+            self.bad_run = 0
             return bad + p + b"\x00"
         return bad
 
@@ -448,7 +460,7 @@ def soak_qemu(seconds: float, seed: int = 18) -> dict:
 def _result(target, seconds, code, out, proxy, visitors, wire, device) -> dict:
     return {"target": target, "wire": wire, "seconds": seconds, "client_exit": code, "client_out": out,
             "sent_valid": proxy.valid, "max_gap_ms": round(proxy.max_gap * 1e3, 1),
-            "max_gap_dev_ms": round(proxy.max_gap_dev * 1e-3, 1), "left_at": proxy.down.left_at, "client_bad": proxy.client_bad, "injected": dict(proxy.injected),
+            "max_gap_dev_ms": round(proxy.max_gap_dev * 1e-3, 1), "longest_bad_run": proxy.longest_bad_run, "left_at": proxy.down.left_at, "client_bad": proxy.client_bad, "injected": dict(proxy.injected),
             "states": proxy.down.states, "state_gaps": proxy.down.gaps, "state_ticks": proxy.down.ticks,
             "states_bad": proxy.down.bad, "forces_states": proxy.down.forces,
             "left_forces": proxy.down.left_forces, "timeout_states": proxy.down.timeout_states,
@@ -507,11 +519,12 @@ def problems(r: dict) -> list[str]:
 def notes(r: dict) -> list[str]:
     """What the table must say besides pass/fail."""
     out = []
-    gap_dev, gap_sent = r["wire"]["host_gap_max_us"] / 1e3, r["max_gap_dev_ms"]
-    if gap_dev >= HEARTBEAT_TIMEOUT_MS > gap_sent:
-        out.append(f"the device heard the client fall silent for {gap_dev:.0f} ms of its clock, but the proxy "
-                   f"passed its frames at most {gap_sent:.0f} ms apart (device clock of the states): the link "
-                   "between them held the frames back")
+    gap_dev = r["wire"]["host_gap_max_us"] / 1e3
+    if gap_dev >= HEARTBEAT_TIMEOUT_MS:
+        out.append(f"the device heard the client fall silent for {gap_dev:.0f} ms of its clock; the proxy replaced "
+                   f"at most {r['longest_bad_run']} of its frames in a row (the loss alone: "
+                   f"{(r['longest_bad_run'] + 1) * 10} ms at the client's pace); the rest is the client's or "
+                   "the link's")
     if r["device"] is None and r["visitor_silent"]:
         out.append(f"{r['visitor_silent']} of {r['visitor_attempts']} second clients connected and got no "
                    "byte, not refused: QEMU's socket chardev leaves them in the listen backlog")
@@ -528,7 +541,8 @@ def table(results: list[dict]) -> str:
     row("reference client", lambda r: "held 1 N, released" if r["client_exit"] == 0 else "FAILED")
     row("device time in the run (its states' clock)", lambda r: f"{r['state_ticks'] / 1000:.1f} s")
     row("client frames passed (valid)", lambda r: f"{r['sent_valid']}")
-    row("client's longest silence in forces at the proxy: wall / device clock (of its states)",
+    row("client frames replaced in a row, at most", lambda r: f"{r['longest_bad_run']}")
+    row("client's longest silence in forces at the proxy: wall clock / device time of the states passed down",
         lambda r: f"{r['max_gap_ms']} ms / {r['max_gap_dev_ms']} ms")
     for k in KINDS:
         row(f"bad frames injected: {k}", lambda r, k=k: f"{r['injected'][k]}")
