@@ -37,3 +37,17 @@ def test_the_contact_rows_goals_at_their_exact_values():
             row(0.0, 0.0, ["overforce"])]
     met = [line.rstrip(" |").rsplit("| ", 1)[-1] for line in render(rows, "m").splitlines() if line.startswith("| 50 ms")]
     assert met == ["yes", "no", "no", "no"]
+
+
+def test_the_viewers_row_gives_the_operator_a_core_and_the_robot_side_the_rest():
+    import os
+
+    from cinegen.teleop.net.bench import split_cores
+
+    cores = os.sched_getaffinity(0)
+    split = split_cores()
+    if len(cores) == 1:
+        assert split is None
+        return
+    operator, robot = split
+    assert len(operator) == 1 and operator.isdisjoint(robot) and operator | robot == cores
