@@ -27,8 +27,10 @@ BENCH_TARGETS += bench-teleop-net
 # robot, raw UDP and Zenoh echoes of the same payload, the `cinegen robot` endpoint;
 # loopback, and two network namespaces on a veth pair (root) with and without a delaying
 # relay; and the contact rows (a 10 N/mm obstacle at 0 / 50 / 200 ms round trip, 1 % loss,
-# model-mediated against wrench feedback, on the simulated device: hence native). The
-# tables go into docs/teleop-network.md.
+# model-mediated against wrench feedback, on the simulated device: hence native), and the
+# free-motion tracking rows (the robot's tool against its commands at 0.2 m/s, 0 and 50 ms
+# round trip, with and without 1 % loss). The tables go into docs/teleop-network.md.
 bench-teleop-net: venv native
 	$(PY) -m cinegen.teleop.net.bench --doc docs/teleop-network.md
 	$(PY) -m cinegen.teleop.net.bench_contact --doc docs/teleop-network.md
+	$(PY) -m cinegen.teleop.net.bench_tracking --doc docs/teleop-network.md

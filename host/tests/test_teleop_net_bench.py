@@ -37,3 +37,69 @@ def test_the_contact_rows_goals_at_their_exact_values():
             row(0.0, 0.0, ["overforce"])]
     met = [line.rstrip(" |").rsplit("| ", 1)[-1] for line in render(rows, "m").splitlines() if line.startswith("| 50 ms")]
     assert met == ["yes", "no", "no", "no"]
+
+
+def test_the_tracking_row_counts_the_acknowledged_command_and_meets_the_goal_at_exactly_2_mm():
+    import numpy as np
+
+    from cinegen.teleop.net.bench_tracking import GOAL, errors, render
+
+    # commands 1..4 sent at 0.5, 1.0, 1.5, 2.0 s along x (1 mm apart); settle at 1 s: the
+    # state acknowledging command 1 is the start-up, left out
+    sent = {k: (0.5 * k, np.array([1e-3 * k, 0.0, 0.0])) for k in range(1, 5)}
+    states = [(0.1, 1, np.array([0.0, 0.0, 0.0]), 2),  # start-up
+              (0.2, 2, np.array([2e-3, 0.0, 0.0]), 4),  # 0 off its own command, 2 mm behind the newest
+              (0.3, 3, np.array([3e-3, 0.0, 3e-3]), 4),  # 3 mm off its own (z), 1 mm x + 3 mm z off the newest
+              (0.4, 9, np.array([0.0, 0.0, 0.0]), 4)]  # acknowledges a command never sent: ignored
+    e = errors(states, sent, settle=1.0)
+    assert e["n"] == 2
+    assert e["own"]["max"] == 3e-3 and e["own"]["p50"] == 1.5e-3
+    np.testing.assert_allclose(e["seen"]["max"], np.hypot(1e-3, 3e-3))
+
+    def row(p99, mx, n=100):
+        return {"rtt": 0.05, "loss": 0.0, "n": n, "own": {"p50": 0.0, "p99": p99, "max": mx},
+                "seen": {"p50": 0.01, "p99": 0.012, "max": 0.013}, "holding": 0, "statuses": 100, "holds": 0,
+                "commands": 5000, "received": 4990, "applied": 4990}
+
+    rows = [row(GOAL, GOAL), row(1e-3, np.nextafter(GOAL, 1.0)), row(np.nextafter(GOAL, 1.0), GOAL), row(0.0, 0.0, n=0)]
+    text = render(rows, "m")
+    met = [line.rstrip(" |").rsplit("| ", 1)[-1] for line in text.splitlines() if line.startswith("| 50 ms")]
+    assert GOAL == 2e-3 and met == ["yes", "no", "no", "no"]  # no states: not met
+    assert "| 50 ms | 0 % | 100 | 0.00 / 2.00 / 2.00 | 10.00 / 12.00 |" in text
+
+
+def test_the_tracking_path_is_free_space_and_the_robot_follows_it_in_process_within_its_closed_form():
+    """The bench's circle on the simulated puma in-process (commands every tick, no network):
+    nothing within 5 cm of the tool's links, always TRACKING, and the error bounded by the
+    impedance law's closed forms: the centripetal acceleration a = v^2 / r is not fed forward,
+    so the tool lags by a / omega^2 (omega = 2 pi x 8 Hz, the closed loop's bandwidth: 0.53 mm
+    at 0.2 m/s round 30 mm), plus the friction offset (0.17 mm, the ramp test of
+    test_teleop_robot_endpoint.py) and one period of path (0.2 mm): under 1 mm."""
+    import numpy as np
+
+    from cinegen import raff
+    from cinegen.teleop.net.bench_tracking import RADIUS, SETTLE, SPEED, path_offset
+    from cinegen.teleop.net.simrobot import SimSettings, SimulatedRobot
+    from cinegen.teleop.robot_side import RobotCommand, RobotStatus
+
+    w = raff.load(raff.example("workcell"))
+    sim = SimulatedRobot(w.robots["puma"], w.obstacles, settings=SimSettings(ft_noise_force=0, ft_noise_torque=0))
+    omega = 2 * np.pi * sim.settings.bandwidth
+    bound = SPEED ** 2 / RADIUS / omega ** 2 + 0.17e-3 + SPEED * sim.period + 0.1e-3
+    assert bound < 1e-3
+    p0 = sim.tool_pose()
+    worst, nearest = 0.0, np.inf
+    for k in range(3000):
+        t = k * sim.period
+        p = p0.copy()
+        p[:3] += path_offset(t)
+        sim.command(RobotCommand(seq=k + 1, t=t, pose=p))
+        sim.update(t)
+        if k % 20 == 0:
+            nearest = min(nearest, min(c.distance for c in sim.contact.distances(sim.q, cutoff=np.inf)
+                                       if c.name_b.startswith("obstacle")))
+        if t >= SETTLE:
+            assert sim.status is RobotStatus.TRACKING
+            worst = max(worst, float(np.linalg.norm(sim.tool_pose()[:3] - p[:3])))
+    assert nearest > 0.05
+    assert 0.3e-3 < worst < bound  # measured 0.61 mm

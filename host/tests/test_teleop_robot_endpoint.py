@@ -313,3 +313,40 @@ def test_closed_chains_are_refused_in_one_line():
     w = raff.load(raff.example("minidelta"))
     with pytest.raises(SimRobotError, match="closed loops"):
         SimulatedRobot(next(iter(w.robots.values())), ())
+
+
+def test_a_ramp_at_0_2_m_s_is_tracked_within_the_friction_offset_of_the_closed_form(workcell):
+    """#19's tracking row in-process: the commanded pose moves the tool at 0.2 m/s along z
+    (a straight line, after a 0.2 s speed ramp); once the motion is steady, the tool's error
+    against the command equals its closed form: at dq = dq_d the impedance law's spring
+    balances the joint friction alone (gravity is compensated, the reference's velocity is
+    fed forward through D), q_d - q = K^-1 (b dq + fc tanh(dq / v0)), seen at the tool
+    through its Jacobian; plus one period of path, since a state's tool is the plant after
+    the tick (t + period) against the command of tick t. A law that drops the velocity
+    feedforward lags by D v / K per joint (2 zeta v / omega: 8 mm at the tool here) and
+    fails this, as does any lag of the reference itself."""
+    sim = SimulatedRobot(workcell.robots["puma"], (), settings=SimSettings(ft_noise_force=0, ft_noise_torque=0))
+    s, period = sim.settings, sim.period
+    v, ramp, u = 0.2, 0.2, np.array([0.0, 0.0, 1.0])
+    p0 = sim.tool_pose()
+    d = sim.model.createData()
+    worst = 0.0
+    for k in range(600):
+        t = k * period
+        p = p0.copy()
+        p[:3] += u * (v * t * t / (2 * ramp) if t < ramp else v * (ramp / 2 + t - ramp))
+        sim.command(RobotCommand(seq=k + 1, t=t, pose=p))
+        sim.update(t)
+        if t < 0.35:  # the speed ramp and the impedance's settling (8 Hz, critically damped)
+            continue
+        assert sim.status is RobotStatus.TRACKING
+        err = sim.tool_pose()[:3] - p[:3]
+        pin.computeJointJacobians(sim.model, d, sim.q)
+        pin.framesForwardKinematics(sim.model, d, sim.q)
+        jac = pin.getFrameJacobian(sim.model, d, sim.frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+        np.testing.assert_allclose(jac @ sim.dq, v * u, atol=2e-3)  # the tool moves at the commanded speed
+        friction = s.viscous * sim.dq + s.coulomb * np.tanh(sim.dq / s.coulomb_speed)
+        expected = -jac @ (friction / sim.K) + v * u * period
+        np.testing.assert_allclose(err, expected, atol=2e-5)  # 20 µm: the Coriolis and inertia terms left out
+        worst = max(worst, float(np.linalg.norm(err)))
+    assert 1e-4 < worst < 0.5e-3  # 0.23 mm: well inside #19's 2 mm
