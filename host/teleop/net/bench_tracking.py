@@ -2,7 +2,8 @@
 the commanded pose at 0.2 m/s, 0 and 50 ms round trip, without loss and with 1 % loss.
 
 Each run: `cinegen robot` on the workcell example (the puma, its obstacles in place; the
-path keeps more than 9 cm from them) in a process of its own on loopback; the lab's TCP
+path keeps more than 9 cm from them; `--state-rate 250 --stale-after 0.5`, as the round
+trip rows) in a process of its own on loopback; the lab's TCP
 relay (cinegen.teleop.net.lab, the kernel has no netem) between it and the operator,
 half the round trip each way and, with loss, 1 % of the stream's chunks held back a
 200 ms retransmission, as the contact rows; the operator here: a RemoteRobot and a 1 kHz
@@ -10,8 +11,9 @@ loop (cinegen.pacing.PacedLoop, SCHED_FIFO 10 when allowed, as the probe's) that
 the tool round a circle of RADIUS in the vertical y-z plane through its start, the speed
 ramped from 0 to SPEED over RAMP s, then held, the pose a function of the operator's clock.
 
-Every state message the operator receives is kept (the RemoteRobot's tap, decoded after
-the run). Two figures over the moving part (the states acknowledging commands sent after
+Every state message the operator takes is kept (the RemoteRobot's tap, decoded after
+the run; when a stall releases more of a key at once than its ring holds, 16, the older
+ones are gone before the loop takes them: fewer states in the loss rows). Two figures over the moving part (the states acknowledging commands sent after
 SETTLE s: the start-up excluded):
 
 - tracking error, the goal's figure (p99 and max <= 2 mm): each state's tool position
