@@ -19,8 +19,18 @@ class Obstacle:
         return self.shape
 
 
+class _LinksByNumber:
+    """Frames named link1, link2, ...: link k's frame and its parent joint."""
+
+    def frame_of(self, link):
+        return self.model.getFrameId(f"link{link}")
+
+    def joint_of(self, link):
+        return self.model.frames[self.frame_of(link)].parentJoint
+
+
 @dataclass
-class ArmRobot:
+class ArmRobot(_LinksByNumber):
     """3R arm: base yaw (z), shoulder (y), elbow (y); links 0.3 m + 0.3 m, tool link3."""
 
     model: pin.Model = None
@@ -48,12 +58,6 @@ class ArmRobot:
         self.q0 = np.array([0.0, -0.4, 1.2])
         self.actuated = np.ones(3, dtype=bool)
 
-    def frame_of(self, link):
-        return self.model.getFrameId(f"link{link}")
-
-    def joint_of(self, link):
-        return self.model.frames[self.frame_of(link)].parentJoint
-
     def geometry_model(self):
         g = pin.GeometryModel()
         down = pin.utils.rotate("y", np.pi / 2)
@@ -64,7 +68,7 @@ class ArmRobot:
 
 
 @dataclass
-class BallRobot:
+class BallRobot(_LinksByNumber):
     """Cartesian x, y, z (prismatic, 1 kg per carriage) carrying a ball of `radius` centred
     on its tool frame link3: a robot whose contact with a flat face has a closed form (the
     ball touches when the tool is `radius` in front of the face, along its normal)."""
@@ -90,12 +94,6 @@ class BallRobot:
         self.model = m
         self.q0 = np.zeros(3)
         self.actuated = np.ones(3, dtype=bool)
-
-    def frame_of(self, link):
-        return self.model.getFrameId(f"link{link}")
-
-    def joint_of(self, link):
-        return self.model.frames[self.frame_of(link)].parentJoint
 
     def geometry_model(self):
         g = pin.GeometryModel()

@@ -358,15 +358,31 @@ def write_section(doc: Path, section: str) -> None:
     write_block(doc, BEGIN, END, section.removeprefix(BEGIN).removesuffix(END), "bench-teleop-net")
 
 
+def meta() -> str:
+    """What a table says of its run (no date: a generated file carries none)."""
+    return f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the end"
+
+
+def table_main(argv, description: str, measure, render, begin: str, end: str, quick_help: str) -> int:
+    """The main of a bench module with one table: `--doc FILE` (the block between begin
+    and end), `--quick`; measure(quick) -> rows, render(rows, meta) -> the block's text."""
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--doc", help="write the table into this Markdown file")
+    ap.add_argument("--quick", action="store_true", help=quick_help)
+    args = ap.parse_args(argv)
+    text = render(measure(args.quick), meta())
+    print(text)
+    if args.doc:
+        write_block(Path(args.doc), begin, end, text, "bench-teleop-net")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--doc", help="write the table into this Markdown file")
     ap.add_argument("--quick", action="store_true", help="fewer samples (a smoke run)")
     ap.add_argument("--viewers-only", action="store_true", help="measure and write only the viewers table")
     args = ap.parse_args(argv)
-
-    def meta() -> str:  # no date: a generated file carries none
-        return f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the end"
 
     if not args.viewers_only:
         section = render(measure(args.quick), meta())

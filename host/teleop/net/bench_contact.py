@@ -28,19 +28,14 @@ push in the hold.
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
 import socket
 import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
-
-from cinegen.docblock import write_block
 
 BEGIN, END = "<!-- bench-teleop-net-contact:begin -->", "<!-- bench-teleop-net-contact:end -->"
 RTTS = (0.0, 0.05, 0.2)  # s round trip
@@ -203,20 +198,12 @@ def render(rows: list[dict], meta: str) -> str:
 
 
 def main(argv=None) -> int:
+    from cinegen.teleop.net.bench import table_main
+
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["serve"]:
         return serve_main(argv[1])
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--doc", help="write the table into this Markdown file")
-    ap.add_argument("--quick", action="store_true", help="a shorter hold (a smoke run)")
-    args = ap.parse_args(argv)
-    rows = measure(args.quick)
-    meta = f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the end"
-    text = render(rows, meta)
-    print(text)
-    if args.doc:
-        write_block(Path(args.doc), BEGIN, END, text, "bench-teleop-net")
-    return 0
+    return table_main(argv, __doc__.splitlines()[0], measure, render, BEGIN, END, "a shorter hold (a smoke run)")
 
 
 if __name__ == "__main__":

@@ -29,18 +29,13 @@ SETTLE s: the start-up excluded):
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
 import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
-
-from cinegen.docblock import write_block
 
 BEGIN, END = "<!-- bench-teleop-net-tracking:begin -->", "<!-- bench-teleop-net-tracking:end -->"
 RUNS = ((0.0, 0.0), (0.05, 0.0), (0.0, 0.01), (0.05, 0.01))  # (s round trip, loss)
@@ -206,17 +201,9 @@ def render(rows: list[dict], meta: str) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--doc", help="write the table into this Markdown file")
-    ap.add_argument("--quick", action="store_true", help="shorter runs (a smoke run)")
-    args = ap.parse_args(argv)
-    rows = measure(args.quick)
-    meta = f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the end"
-    text = render(rows, meta)
-    print(text)
-    if args.doc:
-        write_block(Path(args.doc), BEGIN, END, text, "bench-teleop-net")
-    return 0
+    from cinegen.teleop.net.bench import table_main
+
+    return table_main(argv, __doc__.splitlines()[0], measure, render, BEGIN, END, "shorter runs (a smoke run)")
 
 
 if __name__ == "__main__":
