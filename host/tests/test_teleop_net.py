@@ -209,10 +209,10 @@ def test_one_operator_at_a_time_and_the_next_one_takes_over_when_the_first_hands
             assert wait(lambda: int(bob.status.values["not_controller"]) >= refused0 + 45)  # a few may drop on the way
             assert bob.state().command_seq < 100_000 and bob.controlled_by_other == alice.operator
             assert alice.controlled_by_other is None
+            assert wait(lambda: driving.seq > 100)  # (her last seq well above where bob's stream starts)
         alice.close()  # her last command again, marked release: the robot is free at once
         assert wait(lambda: bob.status.values["controller"] == "" and "handed control back" in bob.state().reason)
         # bob's own stream from seq 1, far below alice's last: his first claims the robot
-        assert driving.seq > 100
         drive(bob, start, 1, 200)
         assert wait(lambda: bob.status.values["controller"] == bob.operator and 150 <= bob.state().command_seq <= 200)
     finally:
