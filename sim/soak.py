@@ -225,7 +225,7 @@ class Proxy:
     upstream: str
     seed: int = 18
     valid: int = 0                      # client frames passed unchanged
-    max_gap: float = 0.0                # longest wall-clock silence between two of them (s)
+    max_gap: float = 0.0                # longest wall-clock silence between two of them in forces (s)
     max_gap_dev: int = 0                # ... on the device's clock, as its states show (us)
     client_bad: int = 0                 # client packets that were not valid (must be 0)
     injected: dict = field(default_factory=lambda: dict.fromkeys(KINDS, 0))
@@ -292,10 +292,9 @@ class Proxy:
             self.client_bad += 1
             return p + b"\x00"
         now, dev_now = time.monotonic(), self.down.last_ts
-        if self.valid:
+        if self.valid and self.down.state == FORCES:  # (before the forces, the client waits on purpose)
             self.max_gap = max(self.max_gap, now - self._last)
-            if self.down.state == FORCES:
-                self.max_gap_dev = max(self.max_gap_dev, (dev_now - self._last_dev) & 0xFFFFFFFF)
+            self.max_gap_dev = max(self.max_gap_dev, (dev_now - self._last_dev) & 0xFFFFFFFF)
         self._last, self._last_dev = now, dev_now
         if self.bad_run >= MAX_BAD_RUN or self.rng.random() >= BAD_RATE:
             self.valid += 1
