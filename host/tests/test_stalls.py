@@ -114,9 +114,11 @@ def test_a_stopped_process_is_a_machine_pause_of_the_length_it_was_stopped_for()
     proc.wait(timeout=30)
     long_ones = [length for _start, length, _steal in out["pauses"] if length >= 0.15]
     assert out["trustworthy"] and len(long_ones) == 1, out
-    # at least the 0.2 s between the signals; at most what the parent measured around them
-    # (a wider window: it may itself be preempted there) plus the watcher's 1 ms sleep
-    assert 0.2 <= long_ones[0] <= stopped + 5e-3, (long_ones[0], stopped)
+    # at least the 0.2 s between the signals less the stop's delivery (the watcher may wake
+    # once more after SIGSTOP is sent, before it takes hold: c30 saw 0.1992 s); at most what
+    # the parent measured around them (a wider window: it may itself be preempted there)
+    # plus the watcher's 1 ms sleep
+    assert 0.2 - 2e-3 <= long_ones[0] <= stopped + 5e-3, (long_ones[0], stopped)
 
 
 def test_a_heartbeat_loss_is_the_machines_only_during_a_real_time_pause_of_at_least_45_ms():
