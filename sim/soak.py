@@ -52,7 +52,6 @@ PARAM_REQ_ID, PARAM_RESP_ID = 609, 641  # host_param_req, dev_param_resp (node 1
 COUNTERS = ("serial_rx_frames", "serial_rx_dropped", "rx_bad", "serial_tx_dropped", "tick_count", "host_gap_max_us")
 GAUGES = ("host_gap_max_us",)  # a maximum since power-on, not a count: its value after the run
 FORCES = 4
-HEARTBEAT_TIMEOUT_MS = 50.0  # the firmware's default heartbeat_timeout
 
 
 def crc16(data: bytes) -> int:  # CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF), as docs/protocol.md
@@ -112,16 +111,13 @@ def bad_frame(kind: str, raw: bytes, rng: random.Random) -> bytes:
             return junk + b"\x00"
 
 
-def _counter_ids() -> dict[str, int]:
-    table = json.loads((ROOT / "firmware" / "core" / "cg_params.json").read_text())["counters"]
-    return {c["name"]: c["id"] for c in table}
-
-
 def read_counters(url: str, timeout: float = 30.0) -> dict[str, int]:
     """COUNTERS of the device on the serial line at `url` (socket://), asked one at a time
     with host_param_req reads (docs/firmware.md, "Counters"): nothing else is sent, so the
     round adds exactly len(COUNTERS) frames to the device's serial_rx_frames."""
-    ids = _counter_ids()
+    from cinegen.device.counters import COUNTERS as TABLE  # noqa: PLC0415
+
+    ids = {c.name: c.id for c in TABLE}
     host, port = url[len("socket://"):].rsplit(":", 1)
     out: dict[str, int] = {}
     with socket.create_connection((host, int(port)), timeout=timeout) as sock:
@@ -518,8 +514,10 @@ def problems(r: dict) -> list[str]:
 def notes(r: dict) -> list[str]:
     """What the table must say besides pass/fail."""
     out = []
+    from cinegen.device.params import ParamTable  # noqa: PLC0415
+
     gap_dev = r["wire"]["host_gap_max_us"] / 1e3
-    if gap_dev >= HEARTBEAT_TIMEOUT_MS:
+    if gap_dev >= ParamTable.load()["heartbeat_timeout"].default * 1e3:  # the firmware's default, as both targets run
         out.append(f"the device heard the client fall silent for {gap_dev:.0f} ms of its clock; the proxy replaced "
                    f"at most {r['longest_bad_run']} of its frames in a row (the loss alone: "
                    f"{(r['longest_bad_run'] + 1) * 10} ms at the client's pace); the rest is the client's or "

@@ -87,18 +87,33 @@ def in_process(n: int = 2000) -> list[float]:
     return out
 
 
-def _free_port(kind=socket.SOCK_STREAM, host="127.0.0.1") -> int:
+def free_port(kind=socket.SOCK_STREAM, host="127.0.0.1") -> int:
     with socket.socket(socket.AF_INET, kind) as s:
         s.bind((host, 0))
         return s.getsockname()[1]
 
 
-def _json_line(proc) -> dict:
+def json_line(proc) -> dict:
     line = proc.stdout.readline()
     try:
         return json.loads(line)
     except json.JSONDecodeError:
         raise RuntimeError(f"{proc.args}: {line!r} {proc.stderr.read() if proc.stderr else ''}") from None
+
+
+def start_relay(kind: str, target: str, one_way: float, jitter: float = 0.0, loss: float = 0.0,
+                argv=lambda a: a) -> tuple[subprocess.Popen, str]:
+    """The lab's delaying relay (`kind` tcp or udp, a process) in front of `target`
+    (HOST:PORT): (the process, the 127.0.0.1:PORT that reaches target through it). Closing
+    its stdin stops it. argv: wraps the command (e.g. into a network namespace)."""
+    rel = subprocess.Popen(argv([*LAB, "relay", kind, "127.0.0.1:0", target, str(one_way), str(jitter), str(loss)]),
+                           stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        return rel, f"127.0.0.1:{json_line(rel)['relay']}"
+    except BaseException:
+        rel.kill()
+        rel.wait(timeout=10)
+        raise
 
 
 def _run_json(argv, timeout=180, preexec_fn=None) -> dict:
@@ -116,12 +131,10 @@ def udp_path(echo_ns, client_ns, host: str, n: int, lab=None, relay=False) -> li
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     rel = None
     try:
-        port = _json_line(echo)["udpecho"]
+        port = json_line(echo)["udpecho"]
         target = f"{host}:{port}"
         if relay:
-            rel = subprocess.Popen(wrap(client_ns, [*LAB, "relay", "udp", "127.0.0.1:0", target, str(DELAY), str(JITTER),
-                                                    "0"]), stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-            target = f"127.0.0.1:{_json_line(rel)['relay']}"
+            rel, target = start_relay("udp", target, DELAY, JITTER, argv=lambda a: wrap(client_ns, a))
         return _run_json(wrap(client_ns, [*LAB, "udpping", target, str(n)]))["rtt"]
     finally:
         for p in (rel, echo):
@@ -133,18 +146,16 @@ def udp_path(echo_ns, client_ns, host: str, n: int, lab=None, relay=False) -> li
 def zenoh_echo_path(echo_ns, client_ns, host: str, n: int, lab=None, relay=False) -> list[float]:
     """Zenoh ping-pong of the same payload (no robot, no auth): the transport alone."""
     wrap = (lambda ns, argv: lab.exec_args(ns, argv) if ns else argv)
-    port = _free_port() if echo_ns is None else 7448
+    port = free_port() if echo_ns is None else 7448
     echo = subprocess.Popen(wrap(echo_ns, [*LAB, "zecho", f"tcp/{host}:{port}"]), stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     rel = None
     try:
-        _json_line(echo)
+        json_line(echo)
         connect = f"tcp/{host}:{port}"
         if relay:
-            rel = subprocess.Popen(wrap(client_ns, [*LAB, "relay", "tcp", "127.0.0.1:0", f"{host}:{port}", str(DELAY),
-                                                    str(JITTER), "0"]), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                   text=True)
-            connect = f"tcp/127.0.0.1:{_json_line(rel)['relay']}"
+            rel, via = start_relay("tcp", f"{host}:{port}", DELAY, JITTER, argv=lambda a: wrap(client_ns, a))
+            connect = f"tcp/{via}"
         return _run_json(wrap(client_ns, [*LAB, "zping", connect, str(n)]))["rtt"]
     finally:
         for p in (rel, echo):
@@ -158,7 +169,7 @@ def zenoh_path(robot_ns, client_ns, host: str, seconds: float, lab=None, relay=F
     wrap = (lambda ns, argv: lab.exec_args(ns, argv) if ns else argv)
     import tempfile
 
-    port = _free_port() if robot_ns is None else 7447
+    port = free_port() if robot_ns is None else 7447
     endpoint = f"tcp/{host}:{port}"
     access, login = [], []
     if robot_ns is not None:  # off loopback: the endpoint asks for an operator's password
@@ -168,13 +179,11 @@ def zenoh_path(robot_ns, client_ns, host: str, seconds: float, lab=None, relay=F
         access, login = ["--access", path], ["bench", "bench-secret"]
     robot = rel = None
     try:
-        robot = _start_robot(wrap(robot_ns, _robot_argv(endpoint, *access)))
+        robot = start_robot(wrap(robot_ns, robot_argv(endpoint, *access)))
         connect = endpoint
         if relay:
-            rel = subprocess.Popen(wrap(client_ns, [*LAB, "relay", "tcp", "127.0.0.1:0", f"{host}:{port}", str(DELAY),
-                                                    str(JITTER), "0"]), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                   text=True)
-            connect = f"tcp/127.0.0.1:{_json_line(rel)['relay']}"
+            rel, via = start_relay("tcp", f"{host}:{port}", DELAY, JITTER, argv=lambda a: wrap(client_ns, a))
+            connect = f"tcp/{via}"
         return _run_json(wrap(client_ns, [*LAB, "probe", connect, "puma", str(seconds), *login]))
     finally:
         if access:
@@ -187,12 +196,12 @@ def zenoh_path(robot_ns, client_ns, host: str, seconds: float, lab=None, relay=F
             robot.communicate(timeout=30)
 
 
-def _robot_argv(endpoint: str, *extra: str) -> list[str]:
+def robot_argv(endpoint: str, *extra: str) -> list[str]:
     return [*CINEGEN, "robot", _robot_file(), "--zenoh", endpoint, "--state-rate", str(STATE_RATE),
             "--stale-after", "0.5", *extra]
 
 
-def _start_robot(argv: list[str], preexec_fn=None) -> subprocess.Popen:
+def start_robot(argv: list[str], preexec_fn=None) -> subprocess.Popen:
     """A `cinegen robot` once it says it serves (its first line), else RuntimeError."""
     robot = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn)
     line = robot.stdout.readline()
@@ -220,19 +229,19 @@ def viewers_path(n: int, seconds: float) -> dict:
     """The operator probe's 1 kHz loop on loopback with `n` viewers attached to the robot
     (the operator on a core of its own when there are two: `split_cores`)."""
     operator_cores, robot_cores = split_cores() or (None, None)
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
-    robot = _start_robot(_robot_argv(endpoint), preexec_fn=_on(robot_cores))
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    robot = start_robot(robot_argv(endpoint), preexec_fn=_on(robot_cores))
     viewers = None
     try:
         if n:
             viewers = subprocess.Popen([*LAB, "viewers", endpoint, "puma", str(n)], stdin=subprocess.PIPE,
                                        stdout=subprocess.PIPE, text=True, preexec_fn=_on(robot_cores))
-            _json_line(viewers)  # every viewer has states
+            json_line(viewers)  # every viewer has states
         probe = _run_json([*LAB, "probe", endpoint, "puma", str(seconds)], preexec_fn=_on(operator_cores))
         seen = None
         if viewers is not None:
             viewers.stdin.close()
-            seen = _json_line(viewers)
+            seen = json_line(viewers)
         return {"viewers": n, "ticks": probe.get("ticks", 0), "on_time": probe.get("on_time", 0),
                 "skipped": probe.get("skipped", 0), "late_p99": probe.get("late_p99_s", float("nan")),
                 "viewer_rate": (float(np.median(seen["received"])) / seen["seconds"]

@@ -29,7 +29,6 @@ push in the hold.
 from __future__ import annotations
 
 import json
-import socket
 import subprocess
 import sys
 import threading
@@ -37,13 +36,14 @@ import time
 
 import numpy as np
 
+from cinegen.teleop.net.bench import free_port, json_line, start_relay, table_main
+
 BEGIN, END = "<!-- bench-teleop-net-contact:begin -->", "<!-- bench-teleop-net-contact:end -->"
 RTTS = (0.0, 0.05, 0.2)  # s round trip
 LOSS = 0.01
 FACE = 0.015  # m ahead of the ball's centre at start: the tool meets the plane 5 mm ahead
 APPROACH, RAMP, HOLD, TAIL = 0.010, 1.0, 2.5, 1.5  # m toward the face in RAMP s, then HOLD s; p-p over TAIL s
 PP_GOAL, ENERGY_GOAL = 0.5e-3, -5e-3
-LAB = [sys.executable, "-m", "cinegen.teleop.net.lab"]
 ME = [sys.executable, "-m", "cinegen.teleop.net.bench_contact"]
 
 
@@ -68,19 +68,6 @@ def serve_main(endpoint: str) -> int:
         server.stop()
         session.close()
     return 0
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _line(proc) -> dict:
-    line = proc.stdout.readline()
-    if not line:
-        raise RuntimeError(f"{proc.args[3:5]} did not start")
-    return json.loads(line)
 
 
 class _Truth:
@@ -111,15 +98,14 @@ def run_one(mode: str, rtt: float, ramp: float = RAMP, hold: float = HOLD) -> di
     from cinegen.teleop.net.zconfig import session_config
     from cinegen.teleop.testing import BallRobot
 
-    port = _free_port()
+    port = free_port()
     robot = subprocess.Popen([*ME, "serve", f"tcp/127.0.0.1:{port}"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                              text=True)
     relay = remote = dev = None
     try:
-        _line(robot)
-        relay = subprocess.Popen([*LAB, "relay", "tcp", "127.0.0.1:0", f"127.0.0.1:{port}", str(rtt / 2), "0",
-                                  str(LOSS)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-        connect = f"tcp/127.0.0.1:{_line(relay)['relay']}"
+        json_line(robot)
+        relay, via = start_relay("tcp", f"127.0.0.1:{port}", rtt / 2, loss=LOSS)
+        connect = f"tcp/{via}"
         remote = RemoteRobot(zenoh.open(session_config(connect=[connect])), "ball", nq=3, own_session=True,
                              wall_stamps=True)
         if not remote.wait_for_state(30.0):
@@ -198,8 +184,6 @@ def render(rows: list[dict], meta: str) -> str:
 
 
 def main(argv=None) -> int:
-    from cinegen.teleop.net.bench import table_main
-
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["serve"]:
         return serve_main(argv[1])

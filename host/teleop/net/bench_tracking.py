@@ -29,13 +29,13 @@ SETTLE s: the start-up excluded):
 
 from __future__ import annotations
 
-import json
-import subprocess
 import sys
 import threading
 import time
 
 import numpy as np
+
+from cinegen.teleop.net.bench import free_port, robot_argv, start_relay, start_robot, table_main
 
 BEGIN, END = "<!-- bench-teleop-net-tracking:begin -->", "<!-- bench-teleop-net-tracking:end -->"
 RUNS = ((0.0, 0.0), (0.05, 0.0), (0.0, 0.01), (0.05, 0.01))  # (s round trip, loss)
@@ -44,7 +44,6 @@ SPEED, RADIUS = 0.2, 0.03  # m/s tangential, m
 RAMP, SETTLE, DURATION = 0.5, 1.0, 5.0  # s: speed ramp, start-up excluded, commands sent
 GOAL = 2e-3  # m, the tracking error's p99 and max
 ROBOT = "puma"
-LAB = [sys.executable, "-m", "cinegen.teleop.net.lab"]
 
 
 def path_offset(t: float, speed: float = SPEED, radius: float = RADIUS, ramp: float = RAMP) -> np.ndarray:
@@ -76,25 +75,17 @@ def _stats(xs) -> dict:
     return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)), "max": float(a.max())}
 
 
-def _line(proc) -> dict:
-    line = proc.stdout.readline()
-    if not line:
-        raise RuntimeError(f"{proc.args[3:5]} did not start")
-    return json.loads(line)
-
-
 def run_one(rtt: float, loss: float = LOSS, duration: float = DURATION) -> dict:
     import zenoh
 
     from cinegen.pacing import PacedLoop
     from cinegen.teleop.net import wire
-    from cinegen.teleop.net.bench import _free_port, _robot_argv, _start_robot
     from cinegen.teleop.net.remote import RemoteRobot
     from cinegen.teleop.net.zconfig import session_config
     from cinegen.teleop.robot_side import RobotCommand
 
-    port = _free_port()
-    robot = _start_robot(_robot_argv(f"tcp/127.0.0.1:{port}"))
+    port = free_port()
+    robot = start_robot(robot_argv(f"tcp/127.0.0.1:{port}"))
     relay = rr = None
     keys = wire.Keys(ROBOT)
     got: list[tuple[str, bytes, int]] = []  # (key, payload, newest seq sent at its arrival)
@@ -106,9 +97,8 @@ def run_one(rtt: float, loss: float = LOSS, duration: float = DURATION) -> dict:
             got.append((key, data, k[0]))
 
     try:
-        relay = subprocess.Popen([*LAB, "relay", "tcp", "127.0.0.1:0", f"127.0.0.1:{port}", str(rtt / 2), "0",
-                                  str(loss)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-        connect = f"tcp/127.0.0.1:{_line(relay)['relay']}"
+        relay, via = start_relay("tcp", f"127.0.0.1:{port}", rtt / 2, loss=loss)
+        connect = f"tcp/{via}"
         rr = RemoteRobot(zenoh.open(session_config(connect=[connect])), ROBOT, own_session=True, tap=tap)
         if not rr.wait_for_state(60.0):
             raise RuntimeError("no state from the robot endpoint")
@@ -201,8 +191,6 @@ def render(rows: list[dict], meta: str) -> str:
 
 
 def main(argv=None) -> int:
-    from cinegen.teleop.net.bench import table_main
-
     return table_main(argv, __doc__.splitlines()[0], measure, render, BEGIN, END, "shorter runs (a smoke run)")
 
 

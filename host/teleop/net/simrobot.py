@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from cinegen.errors import CinegenError
+from cinegen.teleop.net.contact_estimate import contact_planes
 from cinegen.teleop.net.server import RobotDriver
 from cinegen.teleop.robot_side import RobotCommand, RobotState, RobotStatus, pose7, se3
 
@@ -248,8 +249,6 @@ class SimulatedRobot(RobotDriver):
             self._model = self._estimate_model()
 
     def _estimate_model(self) -> tuple:
-        from cinegen.teleop.net.contact_estimate import contact_planes
-
         if not self._near:
             return ()
         s = self.settings
